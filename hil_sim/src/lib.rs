@@ -1,0 +1,1 @@
+//! Software boards and physics for the cell, the virtual CAN bus, and QEMU attachment.

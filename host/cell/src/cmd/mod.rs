@@ -1,0 +1,9 @@
+//! The `cell` subcommands, one module each.
+
+pub mod belt;
+pub mod belt_detect;
+pub mod belt_scrape;
+pub mod bus;
+pub mod feeder;
+pub mod spirob;
+pub mod wbc;

@@ -1,0 +1,1 @@
+//! Host-side CAN transports behind one Bus trait: SocketCAN, socketcand over TCP, in-memory.
