@@ -6,4 +6,5 @@ pub mod belt_scrape;
 pub mod bus;
 pub mod feeder;
 pub mod spirob;
+pub mod spirob_design;
 pub mod wbc;
