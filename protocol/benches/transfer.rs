@@ -15,7 +15,10 @@ use std::time::Instant;
 
 fn largest() -> Message {
     // The largest payload in the catalogue (by its declared worst-case size).
-    let kind = *MessageKind::ALL.iter().max_by_key(|k| k.max_payload_len()).unwrap();
+    let kind = *MessageKind::ALL
+        .iter()
+        .max_by_key(|k| k.max_payload_len())
+        .unwrap();
     cell_protocol::golden::VECTORS
         .iter()
         .filter(|g| g.message.kind() == kind)
@@ -50,7 +53,9 @@ fn main() {
         cell_protocol::id::NodeId::HOST,
     );
     let can_id = CanId::Extended(id.to_raw());
-    let frames = Splitter::new(can_id, &payload, Mtu::Classic, TransferId::new(0)).unwrap().count();
+    let frames = Splitter::new(can_id, &payload, Mtu::Classic, TransferId::new(0))
+        .unwrap()
+        .count();
 
     let mut tid = 0u8;
     let mut rx: Reassembler<4, MAX_PAYLOAD_LEN> = Reassembler::new(DEFAULT_TRANSFER_TIMEOUT_US);
@@ -87,7 +92,10 @@ fn main() {
     );
 
     println!("\nnominal cell bus traffic at 1 Mbit/s (worst-case payload sizes and bit stuffing):");
-    println!("{:<22} {:>7} {:>8} {:>8} {:>9} {:>7}", "message", "bytes", "rate Hz", "senders", "frames/s", "load %");
+    println!(
+        "{:<22} {:>7} {:>8} {:>8} {:>9} {:>7}",
+        "message", "bytes", "rate Hz", "senders", "frames/s", "load %"
+    );
     for t in NOMINAL_CELL {
         println!(
             "{:<22} {:>7} {:>8.0} {:>8} {:>9.0} {:>7.2}",
@@ -100,7 +108,11 @@ fn main() {
         );
     }
     let load = busload::load(NOMINAL_CELL, 1e6);
-    let best: f32 = NOMINAL_CELL.iter().map(|t| t.bits_per_s_unstuffed()).sum::<f32>() / 1e6;
+    let best: f32 = NOMINAL_CELL
+        .iter()
+        .map(|t| t.bits_per_s_unstuffed())
+        .sum::<f32>()
+        / 1e6;
     println!(
         "cell bus load: {:.1} % worst case ({:.1} % without stuffing); budget 50 % -> ratio {:.2}",
         100.0 * load,

@@ -57,7 +57,10 @@ fn payload_round_trip(kind: u16, m: &Message) {
         panic!("a decoded {kind:#x} message does not re-encode");
     };
     let n = bytes.len();
-    assert!(n <= m.kind().max_payload_len(), "encoding beyond the declared maximum size");
+    assert!(
+        n <= m.kind().max_payload_len(),
+        "encoding beyond the declared maximum size"
+    );
     let again = Message::decode(kind, &buf[..n]).expect("re-encoded message decodes");
     let mut buf2 = [0u8; crate::msg::MAX_PAYLOAD_LEN];
     let Ok(bytes2) = again.encode(&mut buf2) else {

@@ -255,6 +255,18 @@ mod tests {
     }
 
     #[test]
+    fn the_readme_documents_every_kind() {
+        let readme = include_str!("../../README.md");
+        for k in MessageKind::ALL {
+            let row = std::format!("| 0x{:03X} | `{}` |", *k as u16, k.name());
+            assert!(
+                readme.contains(&row),
+                "protocol/README.md lacks the row {row}"
+            );
+        }
+    }
+
+    #[test]
     fn kinds_are_unique_and_fit_12_bits() {
         for (i, a) in MessageKind::ALL.iter().enumerate() {
             assert!((*a as u16) < 0x1000);

@@ -454,15 +454,27 @@ mod tests {
     type Rx = Reassembler<4, 128>;
 
     fn id(src: u8, kind: u16) -> CanId {
-        let id = CellId::new(Priority::Command, kind, Destination::Broadcast, NodeId::new(src).unwrap()).unwrap();
+        let id = CellId::new(
+            Priority::Command,
+            kind,
+            Destination::Broadcast,
+            NodeId::new(src).unwrap(),
+        )
+        .unwrap();
         CanId::Extended(id.to_raw())
     }
 
     fn split(src: u8, kind: u16, payload: &[u8], tid: u8, mtu: Mtu) -> std::vec::Vec<CanFrame> {
-        Splitter::new(id(src, kind), payload, mtu, TransferId::new(tid)).unwrap().collect()
+        Splitter::new(id(src, kind), payload, mtu, TransferId::new(tid))
+            .unwrap()
+            .collect()
     }
 
-    fn feed(rx: &mut Rx, frames: &[CanFrame], t: u64) -> std::vec::Vec<Result<Option<std::vec::Vec<u8>>, RxError>> {
+    fn feed(
+        rx: &mut Rx,
+        frames: &[CanFrame],
+        t: u64,
+    ) -> std::vec::Vec<Result<Option<std::vec::Vec<u8>>, RxError>> {
         frames
             .iter()
             .map(|f| rx.accept(f, t).map(|o| o.map(|t| t.payload.to_vec())))
@@ -498,7 +510,10 @@ mod tests {
         let mut data = frames[1].data().to_vec();
         data[0] ^= 0x01;
         frames[1] = CanFrame::new(frames[1].id(), &data).unwrap();
-        assert_eq!(feed(&mut rx, &frames, 0).last().unwrap(), &Err(RxError::CrcMismatch));
+        assert_eq!(
+            feed(&mut rx, &frames, 0).last().unwrap(),
+            &Err(RxError::CrcMismatch)
+        );
         assert_eq!(rx.stats().crc_mismatch, 1);
     }
 
@@ -537,14 +552,30 @@ mod tests {
         let mut rx = Rx::new(TIMEOUT);
         let single = split(5, 0x200, &[1, 2], 9, Mtu::Classic);
         assert!(feed(&mut rx, &single, 0)[0].clone().unwrap().is_some());
-        assert_eq!(feed(&mut rx, &single, 10)[0], Err(RxError::DuplicateTransfer));
-        assert!(feed(&mut rx, &single, TIMEOUT + 20)[0].clone().unwrap().is_some());
+        assert_eq!(
+            feed(&mut rx, &single, 10)[0],
+            Err(RxError::DuplicateTransfer)
+        );
+        assert!(feed(&mut rx, &single, TIMEOUT + 20)[0]
+            .clone()
+            .unwrap()
+            .is_some());
         let multi = split(5, 0x201, &payload(20), 4, Mtu::Classic);
-        assert!(feed(&mut rx, &multi, 0).last().unwrap().clone().unwrap().is_some());
+        assert!(feed(&mut rx, &multi, 0)
+            .last()
+            .unwrap()
+            .clone()
+            .unwrap()
+            .is_some());
         assert_eq!(feed(&mut rx, &multi, 5)[0], Err(RxError::DuplicateTransfer));
         // the next transfer id is fine
         let next = split(5, 0x201, &payload(20), 5, Mtu::Classic);
-        assert!(feed(&mut rx, &next, 6).last().unwrap().clone().unwrap().is_some());
+        assert!(feed(&mut rx, &next, 6)
+            .last()
+            .unwrap()
+            .clone()
+            .unwrap()
+            .is_some());
         assert_eq!(rx.stats().duplicate_transfer, 2);
     }
 
@@ -564,7 +595,10 @@ mod tests {
         let mut rx = Rx::new(TIMEOUT);
         let a = split(5, 0x200, &payload(20), 1, Mtu::Classic);
         assert_eq!(rx.accept(&a[0], 0), Ok(None));
-        assert_eq!(rx.accept(&a[1], TIMEOUT + 1).map(|_| ()), Err(RxError::Truncated));
+        assert_eq!(
+            rx.accept(&a[1], TIMEOUT + 1).map(|_| ()),
+            Err(RxError::Truncated)
+        );
         assert_eq!(rx.accept(&a[0], 2 * TIMEOUT), Ok(None));
         rx.expire(4 * TIMEOUT);
         assert_eq!(rx.stats().truncated, 2);
@@ -597,7 +631,10 @@ mod tests {
         assert_eq!(rx.accept(&t0, 0).map(|_| ()), Err(RxError::Malformed));
         // a start frame that is not full
         let short_start = CanFrame::new(id(5, 0x200), &[1, 2, 0xA0]).unwrap();
-        assert_eq!(rx.accept(&short_start, 0).map(|_| ()), Err(RxError::Malformed));
+        assert_eq!(
+            rx.accept(&short_start, 0).map(|_| ()),
+            Err(RxError::Malformed)
+        );
         // a multi-frame transfer whose stream is shorter than its CRC: start (7 bytes) + end with no
         // bytes is fine framing, but then CRC fails; an end frame alone with 1 byte after a start is fine.
         let std_id = CanFrame::new(CanId::Standard(0x205), &[0xE0]).unwrap();
@@ -627,10 +664,15 @@ mod tests {
     #[test]
     fn slots_run_out_only_with_that_many_open_transfers() {
         let mut rx: Reassembler<2, 64> = Reassembler::new(TIMEOUT);
-        let starts: std::vec::Vec<_> = (1..=3).map(|s| split(s, 0x200, &payload(20), 0, Mtu::Classic)[0]).collect();
+        let starts: std::vec::Vec<_> = (1..=3)
+            .map(|s| split(s, 0x200, &payload(20), 0, Mtu::Classic)[0])
+            .collect();
         assert_eq!(rx.accept(&starts[0], 0), Ok(None));
         assert_eq!(rx.accept(&starts[1], 0), Ok(None));
-        assert_eq!(rx.accept(&starts[2], 0).map(|_| ()), Err(RxError::NoFreeSlot));
+        assert_eq!(
+            rx.accept(&starts[2], 0).map(|_| ()),
+            Err(RxError::NoFreeSlot)
+        );
         // once one times out, its slot is reused
         assert_eq!(rx.accept(&starts[2], TIMEOUT + 1), Ok(None));
     }

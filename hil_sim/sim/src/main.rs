@@ -1,0 +1,144 @@
+//! `cell-sim`: the cell's simulator. `cell-sim bus` serves the virtual CAN bus.
+
+use anyhow::Context;
+use cell_sim::vbus::{Babble, Config, Faults, VirtualBus};
+use clap::{Parser, Subcommand};
+use std::net::SocketAddr;
+use std::time::Duration;
+
+/// The cell's simulator: a virtual CAN bus for machines without SocketCAN, and software boards.
+#[derive(Parser)]
+#[command(name = "cell-sim", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Serve the virtual CAN bus (the socketcand protocol on 127.0.0.1): python-can's `socketcand`
+    /// interface, `cell --bus socketcand://127.0.0.1:PORT/cell0` and software boards connect to it.
+    Bus(BusArgs),
+}
+
+#[derive(clap::Args)]
+struct BusArgs {
+    /// TCP port (0 picks a free one and prints it).
+    #[arg(long, default_value_t = cell_transport::DEFAULT_SOCKETCAND_PORT)]
+    port: u16,
+    /// Bit rate of every bus, bit/s: frames are paced at their worst-case bit time.
+    #[arg(long, default_value_t = 1_000_000, value_parser = clap::value_parser!(u32).range(10_000..=8_000_000))]
+    bitrate: u32,
+    /// Print each bus's load every this many seconds (0: never).
+    #[arg(long, default_value_t = 5.0)]
+    stats_every_s: f64,
+    /// Fault injection: probability that a frame is lost.
+    #[arg(long, default_value_t = 0.0)]
+    drop: f64,
+    /// Fault injection: probability that a frame arrives with one data bit flipped.
+    #[arg(long, default_value_t = 0.0)]
+    corrupt: f64,
+    /// Fault injection: probability that a frame is held back by --delay-ms.
+    #[arg(long, default_value_t = 0.0)]
+    delay: f64,
+    /// How long delayed frames wait, ms.
+    #[arg(long, default_value_t = 5.0)]
+    delay_ms: f64,
+    /// Fault injection: probability that a frame arrives twice.
+    #[arg(long, default_value_t = 0.0)]
+    duplicate: f64,
+    /// Fault injection: a babbling node floods this bus at top priority (e.g. cell0).
+    #[arg(long)]
+    babble_bus: Option<String>,
+    /// When the babbling starts, s after start.
+    #[arg(long, default_value_t = 1.0)]
+    babble_start_s: f64,
+    /// How long it babbles, s.
+    #[arg(long, default_value_t = 1.0)]
+    babble_for_s: f64,
+    /// Seed of the fault generator.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+fn seconds(name: &str, s: f64) -> anyhow::Result<Duration> {
+    if !(s.is_finite() && s >= 0.0) {
+        anyhow::bail!("{name} must be a non-negative number of seconds, got {s}");
+    }
+    Ok(Duration::from_secs_f64(s))
+}
+
+fn run_bus(a: BusArgs) -> anyhow::Result<()> {
+    let faults = Faults {
+        drop: a.drop,
+        corrupt: a.corrupt,
+        delay: a.delay,
+        delay_by: seconds("--delay-ms", a.delay_ms / 1000.0)?,
+        duplicate: a.duplicate,
+        babble: match a.babble_bus {
+            Some(bus) => Some(Babble {
+                bus,
+                start_after: seconds("--babble-start-s", a.babble_start_s)?,
+                duration: seconds("--babble-for-s", a.babble_for_s)?,
+            }),
+            None => None,
+        },
+        seed: a.seed,
+    };
+    faults.validate().map_err(anyhow::Error::msg)?;
+    let config = Config {
+        addr: SocketAddr::from(([127, 0, 0, 1], a.port)),
+        bitrate: a.bitrate,
+        faults,
+    };
+    let vbus = VirtualBus::start(config)
+        .with_context(|| format!("cannot serve on 127.0.0.1:{}", a.port))?;
+    println!(
+        "virtual CAN bus on {} at {} bit/s: connect with {} (python-can: interface=\"socketcand\", host=\"{}\", port={}, channel=\"cell0\")",
+        vbus.addr(),
+        a.bitrate,
+        vbus.url("cell0"),
+        vbus.addr().ip(),
+        vbus.addr().port()
+    );
+    let every = seconds("--stats-every-s", a.stats_every_s)?;
+    loop {
+        std::thread::sleep(if every.is_zero() {
+            Duration::from_secs(3600)
+        } else {
+            every
+        });
+        if every.is_zero() {
+            continue;
+        }
+        for s in vbus.stats() {
+            println!(
+                "bus {}: {} clients, {} frames, load {:.1} % (last s) {:.1} % (since start), waiting {}, faults: {} dropped {} corrupted {} delayed {} duplicated {} babbled",
+                s.name,
+                s.clients,
+                s.frames,
+                100.0 * s.load_recent,
+                100.0 * s.load_total,
+                s.waiting,
+                s.dropped,
+                s.corrupted,
+                s.delayed,
+                s.duplicated,
+                s.babbled
+            );
+        }
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    let result = match Cli::parse().command {
+        Command::Bus(a) => run_bus(a),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
