@@ -21,7 +21,10 @@ const ARM_PACKAGES: &[&str] = &["gcc-arm-none-eabi", "qemu-system-arm"];
 type Result<T> = std::result::Result<T, String>;
 
 fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).parent().map(Path::to_path_buf).unwrap_or_default()
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default()
 }
 
 fn have(cmd: &str) -> bool {
@@ -33,7 +36,9 @@ fn have(cmd: &str) -> bool {
 
 fn run(cmd: &mut Command) -> Result<()> {
     eprintln!("+ {cmd:?}");
-    let status = cmd.status().map_err(|e| format!("cannot run {cmd:?}: {e}"))?;
+    let status = cmd
+        .status()
+        .map_err(|e| format!("cannot run {cmd:?}: {e}"))?;
     if status.success() {
         Ok(())
     } else {
@@ -42,9 +47,14 @@ fn run(cmd: &mut Command) -> Result<()> {
 }
 
 fn output(cmd: &mut Command) -> Result<String> {
-    let out = cmd.output().map_err(|e| format!("cannot run {cmd:?}: {e}"))?;
+    let out = cmd
+        .output()
+        .map_err(|e| format!("cannot run {cmd:?}: {e}"))?;
     if !out.status.success() {
-        return Err(format!("{cmd:?} failed: {}", String::from_utf8_lossy(&out.stderr)));
+        return Err(format!(
+            "{cmd:?} failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        ));
     }
     Ok(String::from_utf8_lossy(&out.stdout).into_owned())
 }
@@ -82,7 +92,8 @@ enum Route {
 }
 
 fn rustup_has_target() -> bool {
-    output(Command::new("rustup").args(["target", "list", "--installed"])).is_ok_and(|s| s.lines().any(|l| l.trim() == TARGET))
+    output(Command::new("rustup").args(["target", "list", "--installed"]))
+        .is_ok_and(|s| s.lines().any(|l| l.trim() == TARGET))
 }
 
 /// Picks the route, installing what it needs.
@@ -92,7 +103,11 @@ fn pick_route(wanted: &str) -> Result<Route> {
         if rustup_has_target() {
             return true;
         }
-        have("rustup") && Command::new("rustup").args(["target", "add", TARGET]).status().is_ok_and(|s| s.success())
+        have("rustup")
+            && Command::new("rustup")
+                .args(["target", "add", TARGET])
+                .status()
+                .is_ok_and(|s| s.success())
     };
     match wanted {
         "rustup" => {
@@ -111,7 +126,9 @@ fn pick_route(wanted: &str) -> Result<Route> {
                 apt_install(DEBIAN_PACKAGES).map(|()| Route::Debian)
             }
         }
-        other => Err(format!("--route {other:?}: expected auto, rustup or debian")),
+        other => Err(format!(
+            "--route {other:?}: expected auto, rustup or debian"
+        )),
     }
 }
 
@@ -127,7 +144,10 @@ fn board_cargo(route: Route, dir: &Path, args: &[&str], target_dir: &Path) -> Co
             let mut c = Command::new("/usr/bin/cargo");
             c.env("RUSTC", "/usr/bin/rustc")
                 .env("RUSTC_BOOTSTRAP", "1")
-                .env("CARGO_TARGET_THUMBV7EM_NONE_EABIHF_LINKER", "arm-none-eabi-ld")
+                .env(
+                    "CARGO_TARGET_THUMBV7EM_NONE_EABIHF_LINKER",
+                    "arm-none-eabi-ld",
+                )
                 // Keep rustup's toolchain variables from leaking into Debian's cargo.
                 .env_remove("RUSTUP_TOOLCHAIN")
                 .env_remove("CARGO")
@@ -169,7 +189,12 @@ fn bins(board: &Path) -> Result<Vec<String>> {
             in_bin = l == "[[bin]]";
         } else if in_bin {
             if let Some(v) = l.strip_prefix("name") {
-                names.push(v.trim_start_matches([' ', '=']).trim().trim_matches('"').to_string());
+                names.push(
+                    v.trim_start_matches([' ', '='])
+                        .trim()
+                        .trim_matches('"')
+                        .to_string(),
+                );
             }
         }
     }
@@ -187,7 +212,8 @@ struct Budget {
 
 fn read_budget(board: &Path) -> Result<Budget> {
     let p = board.join("size-budget.toml");
-    let text = std::fs::read_to_string(&p).map_err(|e| format!("{}: {e} (every board needs a size budget)", p.display()))?;
+    let text = std::fs::read_to_string(&p)
+        .map_err(|e| format!("{}: {e} (every board needs a size budget)", p.display()))?;
     let get = |key: &str| -> Result<u64> {
         text.lines()
             .filter_map(|l| l.split_once('='))
@@ -208,8 +234,15 @@ fn read_budget(board: &Path) -> Result<Budget> {
 /// (flash, static RAM) of an ELF: text + data, data + bss (Berkeley `size`).
 fn elf_size(elf: &Path) -> Result<(u64, u64)> {
     let out = output(Command::new("arm-none-eabi-size").arg(elf))?;
-    let line = out.lines().nth(1).ok_or("arm-none-eabi-size printed nothing")?;
-    let f: Vec<u64> = line.split_whitespace().take(3).map(|x| x.parse().unwrap_or(0)).collect();
+    let line = out
+        .lines()
+        .nth(1)
+        .ok_or("arm-none-eabi-size printed nothing")?;
+    let f: Vec<u64> = line
+        .split_whitespace()
+        .take(3)
+        .map(|x| x.parse().unwrap_or(0))
+        .collect();
     if f.len() < 3 {
         return Err(format!("cannot read sizes from {line:?}"));
     }
@@ -222,7 +255,11 @@ fn images(board: Option<&str>, route: &str) -> Result<()> {
     let mut report = Vec::new();
     let mut over = Vec::new();
     for b in boards(board)? {
-        let name = b.file_name().and_then(|n| n.to_str()).unwrap_or("board").to_string();
+        let name = b
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or("board")
+            .to_string();
         let target_dir = root().join("target/boards").join(match route {
             Route::Rustup => "rustup",
             Route::Debian => "debian",
@@ -234,9 +271,16 @@ fn images(board: Option<&str>, route: &str) -> Result<()> {
         for bin in bins(&b)? {
             let elf = target_dir.join(TARGET).join("release").join(&bin);
             let base = dest.join(&bin);
-            std::fs::copy(&elf, base.with_extension("elf")).map_err(|e| format!("{}: {e}", elf.display()))?;
-            run(Command::new("arm-none-eabi-objcopy").args(["-O", "binary"]).arg(&elf).arg(base.with_extension("bin")))?;
-            run(Command::new("arm-none-eabi-objcopy").args(["-O", "ihex"]).arg(&elf).arg(base.with_extension("hex")))?;
+            std::fs::copy(&elf, base.with_extension("elf"))
+                .map_err(|e| format!("{}: {e}", elf.display()))?;
+            run(Command::new("arm-none-eabi-objcopy")
+                .args(["-O", "binary"])
+                .arg(&elf)
+                .arg(base.with_extension("bin")))?;
+            run(Command::new("arm-none-eabi-objcopy")
+                .args(["-O", "ihex"])
+                .arg(&elf)
+                .arg(base.with_extension("hex")))?;
             let (flash, ram) = elf_size(&elf)?;
             let line = format!(
                 "{name}/{bin}: flash {flash} B ({:.1} % of {} B budget), static RAM {ram} B ({:.1} % of {} B)",
@@ -264,7 +308,12 @@ fn images(board: Option<&str>, route: &str) -> Result<()> {
 fn check_targets(route: &str) -> Result<()> {
     let route = pick_route(route)?;
     let target_dir = root().join("target/boards/crates");
-    let mut cmd = board_cargo(route, &root(), &["-p", "cell-protocol", "-p", "cell-firmware"], &target_dir);
+    let mut cmd = board_cargo(
+        route,
+        &root(),
+        &["-p", "cell-protocol", "-p", "cell-firmware"],
+        &target_dir,
+    );
     run(&mut cmd)?;
     println!("cell-protocol and cell-firmware build for {TARGET}");
     Ok(())
@@ -272,12 +321,26 @@ fn check_targets(route: &str) -> Result<()> {
 
 /// Runs an image under QEMU with semihosting; returns its exit code.
 fn qemu(board: &str, bin: &str, timeout: Duration, extra: &[String]) -> Result<i32> {
-    let elf = root().join("target/images").join(board).join(format!("{bin}.elf"));
+    let elf = root()
+        .join("target/images")
+        .join(board)
+        .join(format!("{bin}.elf"));
     if !elf.exists() {
-        return Err(format!("{} missing: run `cargo xtask images --board {board}` first", elf.display()));
+        return Err(format!(
+            "{} missing: run `cargo xtask images --board {board}` first",
+            elf.display()
+        ));
     }
     let mut child = Command::new("qemu-system-arm")
-        .args(["-machine", "mps2-an386", "-cpu", "cortex-m4", "-nographic", "-monitor", "none"])
+        .args([
+            "-machine",
+            "mps2-an386",
+            "-cpu",
+            "cortex-m4",
+            "-nographic",
+            "-monitor",
+            "none",
+        ])
         .args(["-semihosting-config", "enable=on,target=native"])
         .args(extra)
         .arg("-kernel")
@@ -298,14 +361,24 @@ fn qemu(board: &str, bin: &str, timeout: Duration, extra: &[String]) -> Result<i
 }
 
 fn demo(args: &[String]) -> Result<()> {
-    run(Command::new("cargo")
-        .current_dir(root())
-        .args(["build", "--release", "-p", "cell", "-p", "cell-sim"]))?;
-    run(Command::new(root().join("target/release/cell")).arg("demo").args(args))
+    run(Command::new("cargo").current_dir(root()).args([
+        "build",
+        "--release",
+        "-p",
+        "cell",
+        "-p",
+        "cell-sim",
+    ]))?;
+    run(Command::new(root().join("target/release/cell"))
+        .arg("demo")
+        .args(args))
 }
 
 fn flag<'a>(args: &'a [String], name: &str) -> Option<&'a str> {
-    args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).map(String::as_str)
+    args.iter()
+        .position(|a| a == name)
+        .and_then(|i| args.get(i + 1))
+        .map(String::as_str)
 }
 
 const HELP: &str = "cargo xtask COMMAND
@@ -325,8 +398,15 @@ fn main() -> ExitCode {
                 eprintln!("usage: cargo xtask qemu BOARD BIN [--timeout-s N] [-- QEMU ARGS]");
                 return ExitCode::FAILURE;
             };
-            let timeout = flag(&args, "--timeout-s").and_then(|s| s.parse().ok()).unwrap_or(60.0);
-            let extra: Vec<String> = args.iter().skip_while(|a| *a != "--").skip(1).cloned().collect();
+            let timeout = flag(&args, "--timeout-s")
+                .and_then(|s| s.parse().ok())
+                .unwrap_or(60.0);
+            let extra: Vec<String> = args
+                .iter()
+                .skip_while(|a| *a != "--")
+                .skip(1)
+                .cloned()
+                .collect();
             match qemu(board, bin, Duration::from_secs_f64(timeout), &extra) {
                 Ok(0) => Ok(()),
                 Ok(code) => Err(format!("{board}/{bin} exited with {code}")),
