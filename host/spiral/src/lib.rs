@@ -1,1 +1,10 @@
-//! SpiRob logarithmic-spiral body design (SpiRobs paper, equations 1-8): a leaf crate used by the design tool and by the simulator.
+#![doc = include_str!("../README.md")]
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+
+pub mod design;
+pub mod geometry;
+pub mod spiral;
+
+pub use design::{DesignError, DesignParams, Joint, Side, SpiralDesign, Unit};
+pub use spiral::LogSpiral;
