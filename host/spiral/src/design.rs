@@ -41,13 +41,17 @@ pub enum DesignError {
         tip_width_m: f64,
     },
     /// Discretisation step outside [1, 90] deg or not finite.
-    #[error("discretisation step {step_deg} deg is out of range: it must be finite and in [1, 90] deg")]
+    #[error(
+        "discretisation step {step_deg} deg is out of range: it must be finite and in [1, 90] deg"
+    )]
     StepOutOfRange {
         /// The rejected step, deg.
         step_deg: f64,
     },
     /// Cable count other than 2 or 3.
-    #[error("cable count {cables} is not supported: SpiRobs have 2 (planar) or 3 (spatial) cables")]
+    #[error(
+        "cable count {cables} is not supported: SpiRobs have 2 (planar) or 3 (spatial) cables"
+    )]
     UnsupportedCableCount {
         /// The rejected count.
         cables: u8,
@@ -146,23 +150,33 @@ impl DesignParams {
             return Err(DesignError::TaperOutOfRange { taper_deg });
         }
         if !(self.length_m.is_finite() && self.length_m > 0.0) {
-            return Err(DesignError::LengthNotPositive { length_m: self.length_m });
+            return Err(DesignError::LengthNotPositive {
+                length_m: self.length_m,
+            });
         }
         if !(self.tip_width_m.is_finite() && self.tip_width_m > 0.0) {
-            return Err(DesignError::TipWidthNotPositive { tip_width_m: self.tip_width_m });
+            return Err(DesignError::TipWidthNotPositive {
+                tip_width_m: self.tip_width_m,
+            });
         }
         let step_deg = self.step_rad.to_degrees();
         if !((1.0..=90.0).contains(&step_deg)) {
             return Err(DesignError::StepOutOfRange { step_deg });
         }
         if !(self.cables == 2 || self.cables == 3) {
-            return Err(DesignError::UnsupportedCableCount { cables: self.cables });
+            return Err(DesignError::UnsupportedCableCount {
+                cables: self.cables,
+            });
         }
         if !(self.depth_m.is_finite() && self.depth_m > 0.0) {
-            return Err(DesignError::DepthNotPositive { depth_m: self.depth_m });
+            return Err(DesignError::DepthNotPositive {
+                depth_m: self.depth_m,
+            });
         }
         if !((0.2..=0.9).contains(&self.cable_arm_fraction)) {
-            return Err(DesignError::CableArmOutOfRange { fraction: self.cable_arm_fraction });
+            return Err(DesignError::CableArmOutOfRange {
+                fraction: self.cable_arm_fraction,
+            });
         }
         Ok(())
     }
@@ -265,7 +279,9 @@ impl Joint {
 
     /// d(cable_gap)/dq, m/rad: minus the cable's moment arm about the hinge for the left cable.
     pub fn cable_gap_rate_m_per_rad(&self, joint_angle_rad: f64, side: Side) -> f64 {
-        -side.sign() * self.cable_arm_m * (0.5 * (self.limit_rad - side.sign() * joint_angle_rad)).cos()
+        -side.sign()
+            * self.cable_arm_m
+            * (0.5 * (self.limit_rad - side.sign() * joint_angle_rad)).cos()
     }
 }
 
@@ -331,11 +347,15 @@ impl SpiralDesign {
     /// central axis.
     pub fn new(params: DesignParams) -> Result<Self, DesignError> {
         params.validate()?;
-        let b = spiral::b_from_taper_paper(params.taper_rad).ok_or(DesignError::TaperOutOfRange {
-            taper_deg: params.taper_rad.to_degrees(),
-        })?;
+        let b =
+            spiral::b_from_taper_paper(params.taper_rad).ok_or(DesignError::TaperOutOfRange {
+                taper_deg: params.taper_rad.to_degrees(),
+            })?;
         let e = (std::f64::consts::TAU * b).exp();
-        let spiral = LogSpiral { a_m: params.tip_width_m / (e - 1.0), b };
+        let spiral = LogSpiral {
+            a_m: params.tip_width_m / (e - 1.0),
+            b,
+        };
         let theta_root = spiral.theta_at_central_arc_length(params.length_m);
         let estimate = (theta_root / params.step_rad).round() as usize;
         if estimate > MAX_UNITS {
@@ -356,9 +376,18 @@ impl SpiralDesign {
             let c_root = packed_point(spiral.central_rho_m(t_root), t_root);
             let p_root = packed_point(spiral.rho_m(t_root), t_root);
             let axis = geometry::sub(c_tip, c_root);
-            let frame = Pose2 { origin_m: c_root, angle_rad: axis[1].atan2(axis[0]) };
-            let local = |p: Vec2| geometry::rotate(geometry::sub(p, frame.origin_m), -frame.angle_rad);
-            let left_half = [[0.0, 0.0], [geometry::norm(axis), 0.0], local(p_tip), local(p_root)];
+            let frame = Pose2 {
+                origin_m: c_root,
+                angle_rad: axis[1].atan2(axis[0]),
+            };
+            let local =
+                |p: Vec2| geometry::rotate(geometry::sub(p, frame.origin_m), -frame.angle_rad);
+            let left_half = [
+                [0.0, 0.0],
+                [geometry::norm(axis), 0.0],
+                local(p_tip),
+                local(p_root),
+            ];
             let area = geometry::combine_props(&[
                 geometry::polygon_props(&left_half),
                 geometry::polygon_props(&[
@@ -407,7 +436,13 @@ impl SpiralDesign {
                 }
             })
             .collect();
-        Ok(Self { params, spiral, theta_root_rad: theta_root, units, joints })
+        Ok(Self {
+            params,
+            spiral,
+            theta_root_rad: theta_root,
+            units,
+            joints,
+        })
     }
 
     /// Number of joints (units - 1).
@@ -451,9 +486,10 @@ impl SpiralDesign {
         let corner = |i: usize| poses[i].apply(self.units[i].left_half_m[3]);
         let (p0, p1) = (corner(1), corner(0));
         let d = geometry::sub(p1, p0);
-        // The axis runs along -x from the root at the origin towards the tip.
         let axis_dir = geometry::rotate([1.0, 0.0], poses[0].angle_rad);
-        2.0 * geometry::cross(axis_dir, d).abs().atan2(geometry::dot(axis_dir, d).abs())
+        2.0 * geometry::cross(axis_dir, d)
+            .abs()
+            .atan2(geometry::dot(axis_dir, d).abs())
     }
 
     /// Unit poses (tip to root) for the given joint angles (tip to root), in the base frame: the root
@@ -531,7 +567,10 @@ impl SpiralDesign {
             }
         }
         let cell = cell_m.max((hi[0] - lo[0]).max(hi[1] - lo[1]) / 4000.0);
-        let (nx, ny) = (((hi[0] - lo[0]) / cell).ceil() as usize, ((hi[1] - lo[1]) / cell).ceil() as usize);
+        let (nx, ny) = (
+            ((hi[0] - lo[0]) / cell).ceil() as usize,
+            ((hi[1] - lo[1]) / cell).ceil() as usize,
+        );
         let mut inside = 0usize;
         for iy in 0..ny {
             let y = lo[1] + (iy as f64 + 0.5) * cell;

@@ -77,7 +77,8 @@ pub fn polygon_props(poly: &[Vec2]) -> AreaProps {
         cx6 += (p[0] + q[0]) * c;
         cy6 += (p[1] + q[1]) * c;
         // Second moments about the origin: Ixx + Iyy.
-        j12 += (p[0] * p[0] + p[0] * q[0] + q[0] * q[0] + p[1] * p[1] + p[1] * q[1] + q[1] * q[1]) * c;
+        j12 +=
+            (p[0] * p[0] + p[0] * q[0] + q[0] * q[0] + p[1] * p[1] + p[1] * q[1] + q[1] * q[1]) * c;
     }
     let area = 0.5 * a2;
     let centroid = [cx6 / (3.0 * a2), cy6 / (3.0 * a2)];
@@ -92,7 +93,9 @@ pub fn polygon_props(poly: &[Vec2]) -> AreaProps {
 /// Combines the mass properties of disjoint areas.
 pub fn combine_props(parts: &[AreaProps]) -> AreaProps {
     let area: f64 = parts.iter().map(|p| p.area_m2).sum();
-    let c = parts.iter().fold([0.0, 0.0], |acc, p| add(acc, scale(p.centroid_m, p.area_m2 / area)));
+    let c = parts.iter().fold([0.0, 0.0], |acc, p| {
+        add(acc, scale(p.centroid_m, p.area_m2 / area))
+    });
     let j = parts
         .iter()
         .map(|p| {
@@ -115,14 +118,33 @@ mod tests {
     #[test]
     fn rectangle_props() {
         let (w, h) = (0.3, 0.1);
-        let r = polygon_props(&[[1.0, 2.0], [1.0 + w, 2.0], [1.0 + w, 2.0 + h], [1.0, 2.0 + h]]);
+        let r = polygon_props(&[
+            [1.0, 2.0],
+            [1.0 + w, 2.0],
+            [1.0 + w, 2.0 + h],
+            [1.0, 2.0 + h],
+        ]);
         assert_relative_eq!(r.area_m2, w * h, max_relative = 1e-12);
         assert_relative_eq!(r.centroid_m[0], 1.0 + w / 2.0, max_relative = 1e-12);
         assert_relative_eq!(r.centroid_m[1], 2.0 + h / 2.0, max_relative = 1e-12);
-        assert_relative_eq!(r.polar_moment_m4, w * h * (w * w + h * h) / 12.0, max_relative = 1e-9);
+        assert_relative_eq!(
+            r.polar_moment_m4,
+            w * h * (w * w + h * h) / 12.0,
+            max_relative = 1e-9
+        );
         // Two halves combine into the whole.
-        let a = polygon_props(&[[1.0, 2.0], [1.0 + w / 2.0, 2.0], [1.0 + w / 2.0, 2.0 + h], [1.0, 2.0 + h]]);
-        let b = polygon_props(&[[1.0 + w / 2.0, 2.0], [1.0 + w, 2.0], [1.0 + w, 2.0 + h], [1.0 + w / 2.0, 2.0 + h]]);
+        let a = polygon_props(&[
+            [1.0, 2.0],
+            [1.0 + w / 2.0, 2.0],
+            [1.0 + w / 2.0, 2.0 + h],
+            [1.0, 2.0 + h],
+        ]);
+        let b = polygon_props(&[
+            [1.0 + w / 2.0, 2.0],
+            [1.0 + w, 2.0],
+            [1.0 + w, 2.0 + h],
+            [1.0 + w / 2.0, 2.0 + h],
+        ]);
         let c = combine_props(&[a, b]);
         assert_relative_eq!(c.polar_moment_m4, r.polar_moment_m4, max_relative = 1e-9);
     }

@@ -41,7 +41,8 @@ impl LogSpiral {
     /// L(theta) = integral_0^theta sqrt(rho_c^2 + rho_c'^2) dtheta
     /// = rho_c(0) sqrt(1 + b^2) / b (e^(b theta) - 1), m.
     pub fn central_arc_length_m(&self, theta_rad: f64) -> f64 {
-        self.central_rho_m(0.0) * (1.0 + self.b * self.b).sqrt() / self.b * (self.b * theta_rad).exp_m1()
+        self.central_rho_m(0.0) * (1.0 + self.b * self.b).sqrt() / self.b
+            * (self.b * theta_rad).exp_m1()
     }
 
     /// Inverse of [`Self::central_arc_length_m`]: the theta at which the central axis is `length_m` long.
@@ -142,14 +143,21 @@ mod tests {
             let b = b_from_taper_paper(f64::to_radians(deg)).unwrap();
             assert_relative_eq!(taper_from_b_paper_rad(b).to_degrees(), deg, epsilon = 1e-9);
         }
-        assert_relative_eq!(b_from_taper_paper(15f64.to_radians()).unwrap(), 0.2199, epsilon = 5e-5);
+        assert_relative_eq!(
+            b_from_taper_paper(15f64.to_radians()).unwrap(),
+            0.2199,
+            epsilon = 5e-5
+        );
         assert!(b_from_taper_paper(0.0).is_none());
         assert!(b_from_taper_paper(f64::NAN).is_none());
     }
 
     #[test]
     fn arc_length_matches_numerical_integral() {
-        let s = LogSpiral { a_m: 1.8e-3, b: 0.22 };
+        let s = LogSpiral {
+            a_m: 1.8e-3,
+            b: 0.22,
+        };
         let theta = 11.0;
         let n = 200_000;
         let h = theta / n as f64;
@@ -162,7 +170,11 @@ mod tests {
             })
             .sum();
         assert_relative_eq!(s.central_arc_length_m(theta), numeric, max_relative = 1e-8);
-        assert_relative_eq!(s.theta_at_central_arc_length(numeric), theta, max_relative = 1e-8);
+        assert_relative_eq!(
+            s.theta_at_central_arc_length(numeric),
+            theta,
+            max_relative = 1e-8
+        );
     }
 
     #[test]
@@ -178,7 +190,10 @@ mod tests {
         let (x1, y1) = p(t);
         let (x2, y2) = p(t + h);
         let (dx, dy) = ((x2 - x0) / (2.0 * h), (y2 - y0) / (2.0 * h));
-        let (ddx, ddy) = ((x2 - 2.0 * x1 + x0) / (h * h), (y2 - 2.0 * y1 + y0) / (h * h));
+        let (ddx, ddy) = (
+            (x2 - 2.0 * x1 + x0) / (h * h),
+            (y2 - 2.0 * y1 + y0) / (h * h),
+        );
         let kappa = (dx * ddy - dy * ddx).abs() / (dx * dx + dy * dy).powf(1.5);
         assert_relative_eq!(s.central_curvature_per_m(t), kappa, max_relative = 1e-5);
     }

@@ -11,7 +11,11 @@ fn paper() -> SpiralDesign {
 }
 
 fn with_taper(deg: f64) -> SpiralDesign {
-    SpiralDesign::new(DesignParams { taper_rad: deg.to_radians(), ..Default::default() }).expect("design")
+    SpiralDesign::new(DesignParams {
+        taper_rad: deg.to_radians(),
+        ..Default::default()
+    })
+    .expect("design")
 }
 
 /// The packed-left layout point of the analytical spiral (the pole on the body's left).
@@ -40,7 +44,11 @@ fn fifteen_degree_taper_is_b_02199_and_deformation_398() {
 fn paper_robot_25_cm_with_5_5_mm_tip() {
     let d = paper();
     // Equation 5 fixes the root angle: the central spiral is exactly 25 cm long.
-    assert_relative_eq!(d.spiral.central_arc_length_m(d.theta_root_rad), 0.25, max_relative = 1e-12);
+    assert_relative_eq!(
+        d.spiral.central_arc_length_m(d.theta_root_rad),
+        0.25,
+        max_relative = 1e-12
+    );
     assert_relative_eq!(d.units[0].width_tip_m, 0.0055, max_relative = 1e-12);
     assert_eq!(d.units.len(), 22);
     assert_relative_eq!(d.theta_root_rad.to_degrees(), 661.9, epsilon = 0.05);
@@ -48,7 +56,11 @@ fn paper_robot_25_cm_with_5_5_mm_tip() {
     assert_relative_eq!(d.straight_length_m(), 0.2471, epsilon = 0.0002);
     assert_relative_eq!(d.root_width_m(), 0.0698, epsilon = 0.0001);
     // The solid 5 mm deep body weighs about the paper's 38.4 g (within 5 %).
-    assert_relative_eq!(d.mass_kg(TPU_95A_DENSITY_KG_M3), 0.0384, max_relative = 0.05);
+    assert_relative_eq!(
+        d.mass_kg(TPU_95A_DENSITY_KG_M3),
+        0.0384,
+        max_relative = 0.05
+    );
 }
 
 #[test]
@@ -58,16 +70,32 @@ fn unit_widths_ratios_curvature_and_elastic_layer_follow_equations_4_6_8() {
     let k = (s.b * 30f64.to_radians()).exp();
     assert_relative_eq!(k, 1.1220, epsilon = 0.0001); // e^(0.2199 pi / 6)
     for (i, u) in d.units.iter().enumerate() {
-        assert_relative_eq!(u.width_tip_m, s.rho_m(u.theta_tip_rad) * (s.turn_ratio() - 1.0), max_relative = 1e-12);
+        assert_relative_eq!(
+            u.width_tip_m,
+            s.rho_m(u.theta_tip_rad) * (s.turn_ratio() - 1.0),
+            max_relative = 1e-12
+        );
         if i + 1 < d.units.len() {
-            assert_relative_eq!(u.width_root_m, d.units[i + 1].width_tip_m, max_relative = 1e-12);
+            assert_relative_eq!(
+                u.width_root_m,
+                d.units[i + 1].width_tip_m,
+                max_relative = 1e-12
+            );
         }
         // The root unit takes the remainder of the length (31.9 deg here); all others are full steps.
         if i + 2 < d.units.len() {
             // Equation 8: every full unit is its tip-side neighbour scaled by k.
             assert_relative_eq!(u.scale_ratio, k, max_relative = 1e-12);
-            assert_relative_eq!(d.units[i + 1].axis_length_m / u.axis_length_m, k, max_relative = 1e-9);
-            assert_relative_eq!(d.units[i + 1].area.area_m2 / u.area.area_m2, k * k, max_relative = 1e-9);
+            assert_relative_eq!(
+                d.units[i + 1].axis_length_m / u.axis_length_m,
+                k,
+                max_relative = 1e-9
+            );
+            assert_relative_eq!(
+                d.units[i + 1].area.area_m2 / u.area.area_m2,
+                k * k,
+                max_relative = 1e-9
+            );
         }
         let mid = 0.5 * (u.theta_tip_rad + u.theta_root_rad);
         assert_relative_eq!(
@@ -77,11 +105,23 @@ fn unit_widths_ratios_curvature_and_elastic_layer_follow_equations_4_6_8() {
         );
     }
     for j in &d.joints {
-        assert_relative_eq!(j.elastic_thickness_m, 0.05 * j.width_m, max_relative = 1e-12);
+        assert_relative_eq!(
+            j.elastic_thickness_m,
+            0.05 * j.width_m,
+            max_relative = 1e-12
+        );
     }
-    let three = SpiralDesign::new(DesignParams { cables: 3, ..Default::default() }).expect("3-cable");
+    let three = SpiralDesign::new(DesignParams {
+        cables: 3,
+        ..Default::default()
+    })
+    .expect("3-cable");
     for j in &three.joints {
-        assert_relative_eq!(j.elastic_thickness_m, 0.10 * j.width_m, max_relative = 1e-12);
+        assert_relative_eq!(
+            j.elastic_thickness_m,
+            0.10 * j.width_m,
+            max_relative = 1e-12
+        );
     }
 }
 
@@ -91,10 +131,19 @@ fn packed_left_joint_angles_reproduce_the_spiral() {
     let poses = d.packed_left_poses();
     // The root unit's frame in the spiral's own (pole) frame.
     let root = d.units.last().expect("units");
-    let c_root = packed_point(d.spiral.central_rho_m(root.theta_root_rad), root.theta_root_rad);
-    let c_tip = packed_point(d.spiral.central_rho_m(root.theta_tip_rad), root.theta_tip_rad);
+    let c_root = packed_point(
+        d.spiral.central_rho_m(root.theta_root_rad),
+        root.theta_root_rad,
+    );
+    let c_tip = packed_point(
+        d.spiral.central_rho_m(root.theta_tip_rad),
+        root.theta_tip_rad,
+    );
     let axis = geometry::sub(c_tip, c_root);
-    let base = Pose2 { origin_m: c_root, angle_rad: axis[1].atan2(axis[0]) };
+    let base = Pose2 {
+        origin_m: c_root,
+        angle_rad: axis[1].atan2(axis[0]),
+    };
     for (u, pose) in d.units.iter().zip(&poses) {
         let to_pole = |p_local: Vec2| {
             let p = pose.apply(p_local);
@@ -108,7 +157,11 @@ fn packed_left_joint_angles_reproduce_the_spiral() {
         ];
         for (p, e) in u.left_half_m.iter().zip(expect) {
             let got = to_pole(*p);
-            assert!(geometry::norm(geometry::sub(got, e)) < 1e-12, "unit {}: {got:?} vs {e:?}", u.index);
+            assert!(
+                geometry::norm(geometry::sub(got, e)) < 1e-12,
+                "unit {}: {got:?} vs {e:?}",
+                u.index
+            );
         }
     }
     // Full units close by exactly one step.
@@ -139,7 +192,10 @@ fn packed_turns_nest_without_overlap() {
                         })
                         .fold(f64::INFINITY, f64::min);
                     let allowed = if k + 1 == d.units.len() { 5e-3 } else { 1e-9 };
-                    assert!(depth < allowed * u.width_root_m, "unit {i} overlaps unit {k} by {depth}");
+                    assert!(
+                        depth < allowed * u.width_root_m,
+                        "unit {i} overlaps unit {k} by {depth}"
+                    );
                 }
             }
         }
@@ -158,7 +214,11 @@ fn straight_body_has_equal_gaps_on_both_sides() {
                 let v = geometry::sub(pose.apply([b[0], s * b[1]]), pose.apply([a[0], s * a[1]]));
                 v[1].atan2(v[0])
             };
-            let parent_face = face_dir(&poses[j.index + 1], parent.left_half_m[1], parent.left_half_m[2]);
+            let parent_face = face_dir(
+                &poses[j.index + 1],
+                parent.left_half_m[1],
+                parent.left_half_m[2],
+            );
             let child_face = face_dir(&poses[j.index], child.left_half_m[0], child.left_half_m[3]);
             let gap = (parent_face - child_face).abs();
             assert_relative_eq!(gap, j.gap_angle_rad, max_relative = 1e-9);
@@ -169,10 +229,24 @@ fn straight_body_has_equal_gaps_on_both_sides() {
 #[test]
 fn fig3_smaller_taper_larger_workspace_larger_taper_smaller_objects() {
     let (d5, d10, d15) = (with_taper(5.0), with_taper(10.0), with_taper(15.0));
-    let (w5, w10, w15) = (d5.workspace_area_m2(0.002), d10.workspace_area_m2(0.002), d15.workspace_area_m2(0.002));
-    assert!(w5 > w10 && w10 > w15, "workspace 5/10/15 deg: {w5} {w10} {w15}");
-    let (s5, s10, s15) = (d5.smallest_wrap_diameter_m(), d10.smallest_wrap_diameter_m(), d15.smallest_wrap_diameter_m());
-    assert!(s5 > s10 && s10 > s15, "smallest diameter 5/10/15 deg: {s5} {s10} {s15}");
+    let (w5, w10, w15) = (
+        d5.workspace_area_m2(0.002),
+        d10.workspace_area_m2(0.002),
+        d15.workspace_area_m2(0.002),
+    );
+    assert!(
+        w5 > w10 && w10 > w15,
+        "workspace 5/10/15 deg: {w5} {w10} {w15}"
+    );
+    let (s5, s10, s15) = (
+        d5.smallest_wrap_diameter_m(),
+        d10.smallest_wrap_diameter_m(),
+        d15.smallest_wrap_diameter_m(),
+    );
+    assert!(
+        s5 > s10 && s10 > s15,
+        "smallest diameter 5/10/15 deg: {s5} {s10} {s15}"
+    );
     // The paper's 15 deg robot grasps a 5.6 mm cable: within the geometric bound (3.78 mm).
     assert!(s15 < 0.0056);
     assert_relative_eq!(s15, 0.00378, epsilon = 0.00001);
@@ -182,39 +256,124 @@ fn fig3_smaller_taper_larger_workspace_larger_taper_smaller_objects() {
 fn bad_parameters_are_named() {
     let bad = |p: DesignParams| SpiralDesign::new(p).err().expect("must fail");
     let base = DesignParams::default();
-    assert!(matches!(bad(DesignParams { taper_rad: 0.0, ..base }), DesignError::TaperOutOfRange { .. }));
-    assert!(matches!(bad(DesignParams { taper_rad: 90f64.to_radians(), ..base }), DesignError::TaperOutOfRange { .. }));
-    assert!(matches!(bad(DesignParams { taper_rad: f64::NAN, ..base }), DesignError::TaperOutOfRange { .. }));
-    assert!(matches!(bad(DesignParams { length_m: -0.1, ..base }), DesignError::LengthNotPositive { .. }));
-    assert!(matches!(bad(DesignParams { length_m: f64::INFINITY, ..base }), DesignError::LengthNotPositive { .. }));
-    assert!(matches!(bad(DesignParams { tip_width_m: 0.0, ..base }), DesignError::TipWidthNotPositive { .. }));
-    assert!(matches!(bad(DesignParams { step_rad: 0.0, ..base }), DesignError::StepOutOfRange { .. }));
-    assert!(matches!(bad(DesignParams { step_rad: 2.0, ..base }), DesignError::StepOutOfRange { .. }));
-    assert!(matches!(bad(DesignParams { cables: 1, ..base }), DesignError::UnsupportedCableCount { cables: 1 }));
-    assert!(matches!(bad(DesignParams { depth_m: 0.0, ..base }), DesignError::DepthNotPositive { .. }));
-    assert!(matches!(bad(DesignParams { cable_arm_fraction: 1.0, ..base }), DesignError::CableArmOutOfRange { .. }));
-    assert!(matches!(bad(DesignParams { length_m: 0.001, ..base }), DesignError::TooFewUnits { .. }));
     assert!(matches!(
-        bad(DesignParams { length_m: 1e30, step_rad: 1f64.to_radians(), ..base }),
+        bad(DesignParams {
+            taper_rad: 0.0,
+            ..base
+        }),
+        DesignError::TaperOutOfRange { .. }
+    ));
+    assert!(matches!(
+        bad(DesignParams {
+            taper_rad: 90f64.to_radians(),
+            ..base
+        }),
+        DesignError::TaperOutOfRange { .. }
+    ));
+    assert!(matches!(
+        bad(DesignParams {
+            taper_rad: f64::NAN,
+            ..base
+        }),
+        DesignError::TaperOutOfRange { .. }
+    ));
+    assert!(matches!(
+        bad(DesignParams {
+            length_m: -0.1,
+            ..base
+        }),
+        DesignError::LengthNotPositive { .. }
+    ));
+    assert!(matches!(
+        bad(DesignParams {
+            length_m: f64::INFINITY,
+            ..base
+        }),
+        DesignError::LengthNotPositive { .. }
+    ));
+    assert!(matches!(
+        bad(DesignParams {
+            tip_width_m: 0.0,
+            ..base
+        }),
+        DesignError::TipWidthNotPositive { .. }
+    ));
+    assert!(matches!(
+        bad(DesignParams {
+            step_rad: 0.0,
+            ..base
+        }),
+        DesignError::StepOutOfRange { .. }
+    ));
+    assert!(matches!(
+        bad(DesignParams {
+            step_rad: 2.0,
+            ..base
+        }),
+        DesignError::StepOutOfRange { .. }
+    ));
+    assert!(matches!(
+        bad(DesignParams { cables: 1, ..base }),
+        DesignError::UnsupportedCableCount { cables: 1 }
+    ));
+    assert!(matches!(
+        bad(DesignParams {
+            depth_m: 0.0,
+            ..base
+        }),
+        DesignError::DepthNotPositive { .. }
+    ));
+    assert!(matches!(
+        bad(DesignParams {
+            cable_arm_fraction: 1.0,
+            ..base
+        }),
+        DesignError::CableArmOutOfRange { .. }
+    ));
+    assert!(matches!(
+        bad(DesignParams {
+            length_m: 0.001,
+            ..base
+        }),
+        DesignError::TooFewUnits { .. }
+    ));
+    assert!(matches!(
+        bad(DesignParams {
+            length_m: 1e30,
+            step_rad: 1f64.to_radians(),
+            ..base
+        }),
         DesignError::TooManyUnits { .. }
     ));
-    let msg = bad(DesignParams { taper_rad: 95f64.to_radians(), ..base }).to_string();
+    let msg = bad(DesignParams {
+        taper_rad: 95f64.to_radians(),
+        ..base
+    })
+    .to_string();
     assert!(msg.contains("taper") && msg.contains("95"), "{msg}");
     let d = paper();
-    assert!(matches!(d.poses(&[0.0]), Err(DesignError::JointCountMismatch { .. })));
+    assert!(matches!(
+        d.poses(&[0.0]),
+        Err(DesignError::JointCountMismatch { .. })
+    ));
     let mut q = d.packed_left_angles();
     q[3] = f64::NAN;
-    assert_eq!(d.poses(&q), Err(DesignError::NonFiniteJointAngle { index: 3 }));
+    assert_eq!(
+        d.poses(&q),
+        Err(DesignError::NonFiniteJointAngle { index: 3 })
+    );
 }
 
 fn arb_params() -> impl Strategy<Value = DesignParams> {
-    (2.0f64..60.0, 0.08f64..1.0, 0.001f64..0.02, 10.0f64..60.0).prop_map(|(taper, len, tip, step)| DesignParams {
-        taper_rad: taper.to_radians(),
-        length_m: len,
-        tip_width_m: tip,
-        step_rad: step.to_radians(),
-        ..Default::default()
-    })
+    (2.0f64..60.0, 0.08f64..1.0, 0.001f64..0.02, 10.0f64..60.0).prop_map(
+        |(taper, len, tip, step)| DesignParams {
+            taper_rad: taper.to_radians(),
+            length_m: len,
+            tip_width_m: tip,
+            step_rad: step.to_radians(),
+            ..Default::default()
+        },
+    )
 }
 
 proptest! {
