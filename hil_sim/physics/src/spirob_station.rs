@@ -163,14 +163,19 @@ impl SpirobStation {
         &self.motors[side_index(side)]
     }
 
-    /// A cable's lengths and tension.
+    /// A cable's lengths and its tension in the current state.
     pub fn cable(&self, side: Side) -> CableState {
         let k = side_index(side);
-        CableState {
-            free_length_m: self.drives[k].free_length_m(self.motors[k].feedback().angle_rad),
-            path_length_m: self.params.routing_length_m + self.body.cable_path_m(side),
-            tension_n: self.body.cable_tensions_n()[k],
-        }
+        let rotor = self.motors[k].feedback();
+        let free = self.drives[k].free_length_m(rotor.angle_rad);
+        let path = self.params.routing_length_m + self.body.cable_path_m(side);
+        let tension = self.drives[k].tension(
+            path,
+            self.body.cable_path_rate_m_s(side),
+            free,
+            self.drives[k].free_length_rate_m_s(rotor.angle_rad, rotor.speed_rad_s),
+        );
+        CableState { free_length_m: free, path_length_m: path, tension_n: tension.tension_n }
     }
 
     /// Puts the body in the Packing state: all joints at their left limit, at rest, the left cable
