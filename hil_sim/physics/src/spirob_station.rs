@@ -2,7 +2,7 @@
 //! body built from a design, and the objects in its plane. One `step(dt_s, [drive_left, drive_right])`
 //! advances everything in lockstep; the firmware reads the per-motor feedback.
 //!
-//! Coupling per sub-step (at most the body's `max_substep_s`, 0.25 ms by default): each motor steps
+//! Coupling per sub-step (at most the body's `max_substep_s`, 1 ms by default): each motor steps
 //! against the load torque T r of its cable's last tension, then the body steps with the cables' free
 //! lengths moving as the spools turned. The rotor-cable mode (about 15 Hz: the rotor's inertia on the
 //! cable's stiffness) is far slower than a sub-step, so this explicit coupling is stable; the stiff
@@ -15,7 +15,7 @@ use spirob_design::geometry::{self, Vec2};
 use spirob_design::{DesignError, DesignParams, Side, SpiralDesign};
 
 use crate::gm6020::{Drive, Gm6020, Gm6020Feedback, Gm6020Params, MotorError};
-use crate::spirob_body::{BodyError, BodyParams, CableInput, ObjectMount, ObjectSpec, ObjectState, SpirobBody};
+use crate::spirob_body::{contact, BodyError, BodyParams, CableInput, ObjectMount, ObjectSpec, ObjectState, SpirobBody};
 use crate::spool::{CableDrive, CableDriveParams};
 
 /// Everything that defines a station.
@@ -258,8 +258,33 @@ pub struct FreeReach {
     pub right_current_a: Vec<f64>,
 }
 
-/// Runs a [`FreeReach`] for `duration_s` (1 ms steps). The speed loop is a plain PI
-/// (0.5 A per rad/s, 10 A per rad) clamped to the motor's current limit.
+/// A plain PI speed loop on a motor's current (0.5 A per rad/s, 10 A per rad, clamped to a current
+/// limit with anti-windup): the scenario driver of [`record_free_reach`] and of open-loop tests. It
+/// stands in for no firmware: the board's own loops live in the firmware crate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpeedPi {
+    integral_a: f64,
+    limit_a: f64,
+}
+
+impl SpeedPi {
+    /// A loop at rest clamped to `limit_a`.
+    pub fn new(limit_a: f64) -> Self {
+        Self { integral_a: 0.0, limit_a }
+    }
+
+    /// Current command, A, for a rotor speed target and measurement (rad/s) over `dt_s`.
+    pub fn current_a(&mut self, target_rad_s: f64, speed_rad_s: f64, dt_s: f64) -> f64 {
+        let (kp, ki) = (0.5, 10.0);
+        let e = target_rad_s - speed_rad_s;
+        if (kp * e + self.integral_a + ki * e * dt_s).abs() < self.limit_a {
+            self.integral_a += ki * e * dt_s;
+        }
+        (kp * e + self.integral_a).clamp(-self.limit_a, self.limit_a)
+    }
+}
+
+/// Runs a [`FreeReach`] for `duration_s` in 1 ms steps, the right motor on a [`SpeedPi`].
 pub fn record_free_reach(
     params: StationParams,
     holding_tension_n: f64,
@@ -277,17 +302,11 @@ pub fn record_free_reach(
     let kt = params.motor.torque_constant_nm_per_a;
     let hold_a = holding_tension_n * params.cable.spool_radius_m / kt;
     let speed_ref = cable_speed_m_s / params.cable.spool_radius_m;
-    let (kp, ki, limit) = (0.5, 10.0, params.motor.current_limit_a);
-    let mut integral = 0.0;
+    let mut speed_loop = SpeedPi::new(params.motor.current_limit_a);
     let steps = (duration_s * 1e3).round() as usize;
     let (mut tip_path_m, mut right_current_a) = (Vec::with_capacity(steps), Vec::with_capacity(steps));
     for _ in 0..steps {
-        let error = speed_ref - station.motor(Side::Right).speed_rad_s;
-        let unclamped = kp * error + integral + ki * error * 1e-3;
-        if unclamped.abs() < limit {
-            integral += ki * error * 1e-3;
-        }
-        let right = (kp * error + integral).clamp(-limit, limit);
+        let right = speed_loop.current_a(speed_ref, station.motor(Side::Right).speed_rad_s, 1e-3);
         station.step(1e-3, [Drive::Current(hold_a), Drive::Current(right)])?;
         tip_path_m.push(station.tip_position_m());
         right_current_a.push(station.motor(Side::Right).current_measured_a);
@@ -306,12 +325,7 @@ pub fn object_on_reach_m(reach: &FreeReach, diameter_m: f64) -> Vec2 {
         reach
             .start_outlines_m
             .iter()
-            .flat_map(|o| (0..6).map(move |k| (o[k], o[(k + 1) % 6])))
-            .map(|(a, b)| {
-                let ab = geometry::sub(b, a);
-                let t = (geometry::dot(geometry::sub(c, a), ab) / geometry::dot(ab, ab).max(1e-300)).clamp(0.0, 1.0);
-                geometry::norm(geometry::sub(c, geometry::add(a, geometry::scale(ab, t))))
-            })
+            .flat_map(|o| (0..6).map(move |k| contact::closest_on_segment(o[k], o[(k + 1) % 6], c).1))
             .fold(f64::INFINITY, f64::min)
     };
     let path = &reach.tip_path_m;

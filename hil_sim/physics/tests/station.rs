@@ -5,7 +5,9 @@ mod common;
 use approx::assert_relative_eq;
 use cell_physics::gm6020::Drive;
 use cell_physics::spirob_body::{BodyError, ObjectMount, ObjectSpec};
-use cell_physics::spirob_station::{fixed_object, object_on_reach_m, record_free_reach, SpirobStation, StationError, StationParams};
+use cell_physics::spirob_station::{
+    fixed_object, object_on_reach_m, record_free_reach, SpeedPi, SpirobStation, StationError, StationParams,
+};
 use common::*;
 use spirob_design::geometry::{self, Vec2};
 use spirob_design::{DesignParams, Side, SpiralDesign};
@@ -25,12 +27,12 @@ fn packing_matches_the_design_and_paying_out_uncurls() {
     assert_relative_eq!(st.cable(Side::Left).tension_n, HOLD_N, max_relative = 1e-6);
     // Pay both cables out (125 mm, more than the 81 mm the left path grows by from packed to straight):
     // they go slack and the elastic layer uncurls the body.
-    let mut loops = [SpeedLoop::new(), SpeedLoop::new()];
+    let mut loops = [SpeedPi::new(3.0), SpeedPi::new(3.0)];
     let pay_out = -0.05 / params.cable.spool_radius_m;
     for _ in 0..2500 {
         let drives = [Side::Left, Side::Right].map(|s| {
             let k = if s == Side::Left { 0 } else { 1 };
-            Drive::Current(loops[k].current_a(pay_out, st.motor(s).speed_rad_s))
+            Drive::Current(loops[k].current_a(pay_out, st.motor(s).speed_rad_s, 1e-3))
         });
         st.step(1e-3, drives).expect("step");
     }
@@ -124,6 +126,23 @@ fn long_runs_and_extreme_inputs_stay_finite() {
         let o = &st.objects()[0];
         assert!(o.centre_m.iter().all(|v| v.is_finite() && v.abs() < 2.0));
     }
+}
+
+#[test]
+fn free_reach_current_converges_with_the_sub_step() {
+    // Linearly implicit Euler is first order: halving the sub-step halves the error of the reaching
+    // current's level. Measured: 109.3, 102.4, 99.0 mA at 1, 0.5, 0.25 ms (limit about 95.5 mA).
+    let mean = |substep: f64| {
+        let body = cell_physics::spirob_body::BodyParams { max_substep_s: substep, ..Default::default() };
+        let r = record_free_reach(StationParams { body, ..Default::default() }, HOLD_N, SPEED_M_S, 1.5).expect("reach");
+        r.right_current_a[400..].iter().sum::<f64>() / (r.right_current_a.len() - 400) as f64
+    };
+    let (a, b, c) = (mean(1e-3), mean(5e-4), mean(2.5e-4));
+    let ratio = (a - b) / (b - c);
+    assert!(a > b && b > c && (1.3..3.0).contains(&ratio), "levels {a:.4} {b:.4} {c:.4} A, ratio {ratio:.2}");
+    // The default step's bias against the extrapolated limit: under 20 mA.
+    let limit = c - (b - c);
+    assert!(a - limit < 0.02, "1 ms bias {} A", a - limit);
 }
 
 #[test]

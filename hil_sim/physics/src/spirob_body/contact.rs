@@ -5,7 +5,7 @@
 use spirob_design::geometry::{self, Vec2};
 
 /// Closest point on segment a-b to p, and its distance.
-fn closest_on_segment(a: Vec2, b: Vec2, p: Vec2) -> (Vec2, f64) {
+pub(crate) fn closest_on_segment(a: Vec2, b: Vec2, p: Vec2) -> (Vec2, f64) {
     let ab = geometry::sub(b, a);
     let t = (geometry::dot(geometry::sub(p, a), ab) / geometry::dot(ab, ab).max(1e-300)).clamp(0.0, 1.0);
     let c = geometry::add(a, geometry::scale(ab, t));

@@ -12,8 +12,11 @@
 //! along +x. Every force is written with its Jacobian and stepped with the linearly implicit Euler
 //! method (Baraff and Witkin 1998): (M + h D + h^2 K) dv = h (f - h K v), q += h (v + dv), where
 //! K = -df/dq and D = -df/dv of the stiff terms (elastic joints, limits, taut cables, contacts,
-//! regularised friction). It is stable for the stiff cables and contacts at sub-millisecond steps; the
-//! step is split into sub-steps of at most `max_substep_s`.
+//! regularised friction). It is unconditionally stable for the linearised stiff terms; the step is split
+//! into sub-steps of at most `max_substep_s` (1 ms: one per firmware tick), and a sub-step that
+//! diverges or turns a joint by more than 0.05 rad is redone in halves (down to 1/256). The method is
+//! first order: the reaching current's level is 14 mA (15 %) above its converged value at 1 ms and
+//! 4 mA at 0.25 ms (`free_reach_current_converges_with_the_sub_step`).
 //!
 //! - Elastic joints: tau = -k q - c q'. k = E I / l_h, the layer of thickness t (5 % of the width)
 //!   and the body's depth bending over a hinge of l_h = factor x t.
@@ -28,7 +31,7 @@
 //!   mass (and on free objects, with a turning friction of 2/3 mu m g r).
 
 mod chain;
-mod contact;
+pub(crate) mod contact;
 
 use nalgebra::{DMatrix, DVector};
 use spirob_design::geometry::{self, Pose2, Vec2};
@@ -95,7 +98,7 @@ impl Default for BodyParams {
             table_friction: 0.2,
             table_gravity_m_s2: 9.81,
             gravity_m_s2: [0.0, 0.0],
-            max_substep_s: 5e-4,
+            max_substep_s: 1e-3,
         }
     }
 }
@@ -452,7 +455,7 @@ impl SpirobBody {
 
     /// Outline of every unit in the base frame, m, tip first.
     pub fn unit_outlines_m(&self) -> Vec<[Vec2; 6]> {
-        self.kin.poses.iter().zip(&self.links).map(|(p, l)| l.outline_m.map(|v| p.apply(v))).collect()
+        self.world_shapes().0
     }
 
     /// Tip of the central axis in the base frame, m.
@@ -582,7 +585,7 @@ impl SpirobBody {
     fn substep(&mut self, h: f64, cables: &[CableInput; 2], drives: &[CableDrive; 2]) -> Result<(), ()> {
         let nj = self.joints.len();
         let ndof = self.dof_count();
-        self.refresh_kinematics();
+        // The kinematics are current: every change of state refreshes them.
         let mut v = DVector::zeros(ndof);
         for j in 0..nj {
             v[j] = self.qd[j];
@@ -721,16 +724,31 @@ impl SpirobBody {
         }
     }
 
+    /// World outlines and halves of every unit (one rotation per unit).
+    fn world_shapes(&self) -> (Vec<[Vec2; 6]>, Vec<[[Vec2; 4]; 2]>) {
+        let mut outlines = Vec::with_capacity(self.links.len());
+        let mut halves = Vec::with_capacity(self.links.len());
+        for (pose, link) in self.kin.poses.iter().zip(&self.links) {
+            let (sin, cos) = pose.angle_rad.sin_cos();
+            let map = |v: Vec2| [pose.origin_m[0] + cos * v[0] - sin * v[1], pose.origin_m[1] + sin * v[0] + cos * v[1]];
+            outlines.push(link.outline_m.map(map));
+            halves.push(link.halves_m.map(|h| h.map(map)));
+        }
+        (outlines, halves)
+    }
+
     /// All current penetrations: (pusher, pushed, penetration). The pusher is pushed along -normal.
     fn penetrations(&self) -> Vec<(Party, Party, contact::Penetration)> {
-        let outlines = self.unit_outlines_m();
-        let halves: Vec<[[Vec2; 4]; 2]> = self.kin.poses.iter().zip(&self.links).map(|(p, l)| l.halves_m.map(|h| h.map(|v| p.apply(v)))).collect();
+        let (outlines, halves) = self.world_shapes();
         let mut out = Vec::new();
+        let within = |a: Vec2, b: Vec2, r: f64| {
+            let d = geometry::sub(a, b);
+            geometry::dot(d, d) <= r * r
+        };
         for (k, o) in self.objects.iter().enumerate() {
             let r = 0.5 * o.spec.diameter_m;
             for i in 0..self.links.len() {
-                let reach = self.links[i].bound_radius_m + r;
-                if geometry::norm(geometry::sub(o.centre_m, self.kin.com_m[i])) > reach {
+                if !within(o.centre_m, self.kin.com_m[i], self.links[i].bound_radius_m + r) {
                     continue;
                 }
                 if let Some(pen) = contact::circle_vs_unit(&outlines[i], &halves[i], o.centre_m, r) {
@@ -741,21 +759,20 @@ impl SpirobBody {
         if self.params.self_contact {
             let n = self.links.len();
             for a in 0..n {
-                for b in 0..n {
-                    if a.abs_diff(b) < 2 {
-                        continue;
-                    }
+                for b in a + 2..n {
                     let reach = self.links[a].bound_radius_m + self.links[b].bound_radius_m;
-                    if geometry::norm(geometry::sub(self.kin.com_m[a], self.kin.com_m[b])) > reach {
+                    if !within(self.kin.com_m[a], self.kin.com_m[b], reach) {
                         continue;
                     }
-                    let (centre, radius) = (self.kin.com_m[a], self.links[a].bound_radius_m);
-                    for &v in &outlines[b] {
-                        if geometry::norm(geometry::sub(v, centre)) > radius {
-                            continue;
-                        }
-                        if let Some(pen) = contact::vertex_in_unit(&outlines[a], &halves[a], v) {
-                            out.push((Party::Unit(a), Party::Unit(b), pen));
+                    for (owner, visitor) in [(a, b), (b, a)] {
+                        let (centre, radius) = (self.kin.com_m[owner], self.links[owner].bound_radius_m);
+                        for &v in &outlines[visitor] {
+                            if !within(v, centre, radius) {
+                                continue;
+                            }
+                            if let Some(pen) = contact::vertex_in_unit(&outlines[owner], &halves[owner], v) {
+                                out.push((Party::Unit(owner), Party::Unit(visitor), pen));
+                            }
                         }
                     }
                 }

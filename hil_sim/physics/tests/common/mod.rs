@@ -4,32 +4,12 @@
 #![allow(dead_code)]
 
 use cell_physics::gm6020::Drive;
-use cell_physics::spirob_station::{FreeReach, SpirobStation};
+use cell_physics::spirob_station::{FreeReach, SpeedPi, SpirobStation};
 use spirob_design::Side;
 
 /// Holding tension of the left cable while reaching, N, and the right cable's speed, m/s.
 pub const HOLD_N: f64 = 2.0;
 pub const SPEED_M_S: f64 = 0.03;
-
-/// PI speed loop (rad/s in, A out) with clamping anti-windup.
-pub struct SpeedLoop {
-    integral: f64,
-}
-
-impl SpeedLoop {
-    pub fn new() -> Self {
-        Self { integral: 0.0 }
-    }
-
-    pub fn current_a(&mut self, target_rad_s: f64, speed_rad_s: f64) -> f64 {
-        let (kp, ki, limit, dt) = (0.5, 10.0, 3.0, 1e-3);
-        let e = target_rad_s - speed_rad_s;
-        if (kp * e + self.integral + ki * e * dt).abs() < limit {
-            self.integral += ki * e * dt;
-        }
-        (kp * e + self.integral).clamp(-limit, limit)
-    }
-}
 
 /// Mean of the last `n` samples.
 pub fn trailing_mean(samples: &[f64], n: usize) -> f64 {
@@ -57,7 +37,7 @@ pub fn grasp_sequence(st: &mut SpirobStation, threshold_a: f64, grasp_a: f64, to
     let r = st.params().cable.spool_radius_m;
     let hold_a = HOLD_N * r / st.params().motor.torque_constant_nm_per_a;
     let speed = SPEED_M_S / r;
-    let mut right = SpeedLoop::new();
+    let mut right = SpeedPi::new(st.params().motor.current_limit_a);
     let (mut stage, mut ramp) = (0, 1.0_f64);
     let mut out = Grasp { right_current_a: Vec::new(), detected_ms: None, first_contact_ms: None };
     for ms in 0..total_ms {
@@ -75,7 +55,7 @@ pub fn grasp_sequence(st: &mut SpirobStation, threshold_a: f64, grasp_a: f64, to
             ramp = (ramp - 1e-3 / 0.5).max(0.0);
         }
         let target = if stage == 0 || stage == 2 { speed } else { 0.0 };
-        let i_right = right.current_a(target, st.motor(Side::Right).speed_rad_s);
+        let i_right = right.current_a(target, st.motor(Side::Right).speed_rad_s, 1e-3);
         st.step(1e-3, [Drive::Current(hold_a * ramp), Drive::Current(i_right)]).expect("station step");
         out.right_current_a.push(st.motor(Side::Right).current_measured_a);
         if out.first_contact_ms.is_none() && st.objects().iter().any(|o| o.in_contact()) {
