@@ -209,7 +209,12 @@ impl Gm6020 {
     /// J dw/dt = K_t i - b w - tau_c sgn(w) - tau_load, implicit in the viscous term, with Coulomb
     /// friction as a bounded impulse (the rotor sticks when the friction can stop it); the winding
     /// heats as C dT/dt = R i^2 - (T - T_amb) / R_th. The measured current is sampled once per call.
-    pub fn step(&mut self, dt_s: f64, drive: Drive, load_torque_nm: f64) -> Result<Gm6020Feedback, MotorError> {
+    pub fn step(
+        &mut self,
+        dt_s: f64,
+        drive: Drive,
+        load_torque_nm: f64,
+    ) -> Result<Gm6020Feedback, MotorError> {
         if !(dt_s.is_finite() && dt_s > 0.0) {
             return Err(MotorError::BadTimeStep { dt_s });
         }
@@ -220,7 +225,9 @@ impl Gm6020 {
             return Err(MotorError::BadDrive { drive });
         }
         if !load_torque_nm.is_finite() {
-            return Err(MotorError::BadLoad { load_nm: load_torque_nm });
+            return Err(MotorError::BadLoad {
+                load_nm: load_torque_nm,
+            });
         }
         let p = self.params;
         let n = (dt_s * p.drive_rate_hz).ceil().max(1.0) as usize;
@@ -235,7 +242,8 @@ impl Gm6020 {
             let v = match drive {
                 Drive::Voltage(v) => v.clamp(-p.supply_v, p.supply_v),
                 Drive::Current(setpoint) => {
-                    let error = setpoint.clamp(-p.current_limit_a, p.current_limit_a) - self.current_a;
+                    let error =
+                        setpoint.clamp(-p.current_limit_a, p.current_limit_a) - self.current_a;
                     let unclamped = kp * error + self.integrator_v + ki * h * error;
                     // Integrate only while the output is inside the supply limit (anti-windup).
                     if unclamped.abs() < p.supply_v {
@@ -249,7 +257,8 @@ impl Gm6020 {
             let i_ss = (v - back_emf) / p.resistance_ohm;
             let i0 = self.current_a;
             self.current_a = i_ss + (i0 - i_ss) * decay;
-            let i_mean = i_ss + (i0 - i_ss) * (1.0 - decay) * p.inductance_h / (p.resistance_ohm * h);
+            let i_mean =
+                i_ss + (i0 - i_ss) * (1.0 - decay) * p.inductance_h / (p.resistance_ohm * h);
             let drive_torque = p.torque_constant_nm_per_a * i_mean - load_torque_nm;
             let eff = inertia + h * p.viscous_nm_s_per_rad;
             let w_pre = (inertia * self.speed_rad_s + h * drive_torque) / eff;

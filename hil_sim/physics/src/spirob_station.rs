@@ -15,7 +15,9 @@ use spirob_design::geometry::{self, Vec2};
 use spirob_design::{DesignError, DesignParams, Side, SpiralDesign};
 
 use crate::gm6020::{Drive, Gm6020, Gm6020Feedback, Gm6020Params, MotorError};
-use crate::spirob_body::{contact, BodyError, BodyParams, CableInput, ObjectMount, ObjectSpec, ObjectState, SpirobBody};
+use crate::spirob_body::{
+    contact, BodyError, BodyParams, CableInput, ObjectMount, ObjectSpec, ObjectState, SpirobBody,
+};
 use crate::spool::{CableDrive, CableDriveParams};
 
 /// Everything that defines a station.
@@ -104,7 +106,10 @@ impl SpirobStation {
     /// A station with the body straight at rest and both cables just taut (zero tension).
     pub fn new(params: StationParams, objects: Vec<ObjectSpec>) -> Result<Self, StationError> {
         if !(params.routing_length_m.is_finite() && params.routing_length_m >= 0.0) {
-            return Err(StationError::BadParam { name: "routing_length_m", value: params.routing_length_m });
+            return Err(StationError::BadParam {
+                name: "routing_length_m",
+                value: params.routing_length_m,
+            });
         }
         for (name, value) in [
             ("cable.spool_radius_m", params.cable.spool_radius_m),
@@ -117,10 +122,21 @@ impl SpirobStation {
         }
         let design = SpiralDesign::new(params.design)?;
         let body = SpirobBody::new(design, params.body, objects)?;
-        let motor = |seed| Gm6020::new(params.motor, seed).with_attached_inertia(params.cable.spool_inertia_kg_m2);
+        let motor = |seed| {
+            Gm6020::new(params.motor, seed).with_attached_inertia(params.cable.spool_inertia_kg_m2)
+        };
         let path = |side| params.routing_length_m + body.cable_path_m(side);
-        let drives = [CableDrive::new(params.cable, path(Side::Left)), CableDrive::new(params.cable, path(Side::Right))];
-        Ok(Self { params, body, motors: [motor(params.seed), motor(params.seed.wrapping_add(1))], drives, time_s: 0.0 })
+        let drives = [
+            CableDrive::new(params.cable, path(Side::Left)),
+            CableDrive::new(params.cable, path(Side::Right)),
+        ];
+        Ok(Self {
+            params,
+            body,
+            motors: [motor(params.seed), motor(params.seed.wrapping_add(1))],
+            drives,
+            time_s: 0.0,
+        })
     }
 
     /// The parameters.
@@ -175,14 +191,25 @@ impl SpirobStation {
             free,
             self.drives[k].free_length_rate_m_s(rotor.angle_rad, rotor.speed_rad_s),
         );
-        CableState { free_length_m: free, path_length_m: path, tension_n: tension.tension_n }
+        CableState {
+            free_length_m: free,
+            path_length_m: path,
+            tension_n: tension.tension_n,
+        }
     }
 
     /// Puts the body in the Packing state: all joints at their left limit, at rest, the left cable
     /// stretched to `left_tension_n` and the right cable to `right_tension_n` (0: just taut). The
     /// rotors are at angle 0; the cables' free lengths are set to give these tensions.
-    pub fn set_packed_left(&mut self, left_tension_n: f64, right_tension_n: f64) -> Result<(), StationError> {
-        for (name, value) in [("left_tension_n", left_tension_n), ("right_tension_n", right_tension_n)] {
+    pub fn set_packed_left(
+        &mut self,
+        left_tension_n: f64,
+        right_tension_n: f64,
+    ) -> Result<(), StationError> {
+        for (name, value) in [
+            ("left_tension_n", left_tension_n),
+            ("right_tension_n", right_tension_n),
+        ] {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(StationError::BadParam { name, value });
             }
@@ -198,12 +225,16 @@ impl SpirobStation {
             .map(|(j, &k)| {
                 let arm = j.cable_arm_m;
                 let moment = (left_tension_n - right_tension_n) * arm - k * j.limit_rad;
-                let k_lim = self.params.body.limit_reference_force_n * arm / self.params.body.limit_penetration_rad;
+                let k_lim = self.params.body.limit_reference_force_n * arm
+                    / self.params.body.limit_penetration_rad;
                 j.limit_rad + (moment / k_lim).max(0.0)
             })
             .collect();
         self.body.set_joint_state(&q, &vec![0.0; n])?;
-        for (k, (side, tension)) in [(Side::Left, left_tension_n), (Side::Right, right_tension_n)].into_iter().enumerate() {
+        for (k, (side, tension)) in [(Side::Left, left_tension_n), (Side::Right, right_tension_n)]
+            .into_iter()
+            .enumerate()
+        {
             let path = self.params.routing_length_m + self.body.cable_path_m(side);
             // T = EA / L (path - L)  =>  L = EA path / (EA + T).
             let ea = self.params.cable.axial_stiffness_n;
@@ -222,7 +253,11 @@ impl SpirobStation {
         let h = dt_s / n as f64;
         for _ in 0..n {
             let tensions = self.body.cable_tensions_n();
-            let mut inputs = [CableInput { free_length_m: 1.0, free_rate_m_s: 0.0, routing_length_m: 0.0 }; 2];
+            let mut inputs = [CableInput {
+                free_length_m: 1.0,
+                free_rate_m_s: 0.0,
+                routing_length_m: 0.0,
+            }; 2];
             for k in 0..2 {
                 let before = self.drives[k].free_length_m(self.motors[k].feedback().angle_rad);
                 let load = self.drives[k].load_torque_nm(tensions[k]);
@@ -270,7 +305,10 @@ pub struct SpeedPi {
 impl SpeedPi {
     /// A loop at rest clamped to `limit_a`.
     pub fn new(limit_a: f64) -> Self {
-        Self { integral_a: 0.0, limit_a }
+        Self {
+            integral_a: 0.0,
+            limit_a,
+        }
     }
 
     /// Current command, A, for a rotor speed target and measurement (rad/s) over `dt_s`.
@@ -291,7 +329,10 @@ pub fn record_free_reach(
     cable_speed_m_s: f64,
     duration_s: f64,
 ) -> Result<FreeReach, StationError> {
-    for (name, value) in [("cable_speed_m_s", cable_speed_m_s), ("duration_s", duration_s)] {
+    for (name, value) in [
+        ("cable_speed_m_s", cable_speed_m_s),
+        ("duration_s", duration_s),
+    ] {
         if !(value.is_finite() && value > 0.0) {
             return Err(StationError::BadParam { name, value });
         }
@@ -304,14 +345,21 @@ pub fn record_free_reach(
     let speed_ref = cable_speed_m_s / params.cable.spool_radius_m;
     let mut speed_loop = SpeedPi::new(params.motor.current_limit_a);
     let steps = (duration_s * 1e3).round() as usize;
-    let (mut tip_path_m, mut right_current_a) = (Vec::with_capacity(steps), Vec::with_capacity(steps));
+    let (mut tip_path_m, mut right_current_a) =
+        (Vec::with_capacity(steps), Vec::with_capacity(steps));
     for _ in 0..steps {
         let right = speed_loop.current_a(speed_ref, station.motor(Side::Right).speed_rad_s, 1e-3);
         station.step(1e-3, [Drive::Current(hold_a), Drive::Current(right)])?;
         tip_path_m.push(station.tip_position_m());
         right_current_a.push(station.motor(Side::Right).current_measured_a);
     }
-    Ok(FreeReach { holding_tension_n, cable_speed_m_s, tip_path_m, start_outlines_m, right_current_a })
+    Ok(FreeReach {
+        holding_tension_n,
+        cable_speed_m_s,
+        tip_path_m,
+        start_outlines_m,
+        right_current_a,
+    })
 }
 
 /// Where to put an object of `diameter_m` so that the reach recorded in `reach` runs into it head-on
@@ -325,14 +373,22 @@ pub fn object_on_reach_m(reach: &FreeReach, diameter_m: f64) -> Vec2 {
         reach
             .start_outlines_m
             .iter()
-            .flat_map(|o| (0..6).map(move |k| contact::closest_on_segment(o[k], o[(k + 1) % 6], c).1))
+            .flat_map(|o| {
+                (0..6).map(move |k| contact::closest_on_segment(o[k], o[(k + 1) % 6], c).1)
+            })
             .fold(f64::INFINITY, f64::min)
     };
     let path = &reach.tip_path_m;
     if path.is_empty() {
         return [0.0, 0.0];
     }
-    let far = (0..path.len()).fold(0, |best, k| if geometry::norm(path[k]) > geometry::norm(path[best]) { k } else { best });
+    let far = (0..path.len()).fold(0, |best, k| {
+        if geometry::norm(path[k]) > geometry::norm(path[best]) {
+            k
+        } else {
+            best
+        }
+    });
     let along: Vec<f64> = std::iter::once(0.0)
         .chain(path.windows(2).scan(0.0, |acc, w| {
             *acc += geometry::norm(geometry::sub(w[1], w[0]));
@@ -359,5 +415,11 @@ pub fn object_on_reach_m(reach: &FreeReach, diameter_m: f64) -> Vec2 {
 
 /// A fixed object at `centre_m` with friction 0.6 against the body.
 pub fn fixed_object(diameter_m: f64, mass_kg: f64, centre_m: Vec2) -> ObjectSpec {
-    ObjectSpec { diameter_m, mass_kg, centre_m, mount: ObjectMount::Fixed, friction: 0.6 }
+    ObjectSpec {
+        diameter_m,
+        mass_kg,
+        centre_m,
+        mount: ObjectMount::Fixed,
+        friction: 0.6,
+    }
 }

@@ -62,17 +62,23 @@ pub struct CableDrive {
 impl CableDrive {
     /// A cable whose free length is `free_length_at_zero_m` when the rotor angle is 0.
     pub fn new(params: CableDriveParams, free_length_at_zero_m: f64) -> Self {
-        Self { params, free_length_at_zero_m }
+        Self {
+            params,
+            free_length_at_zero_m,
+        }
     }
 
     /// Free (unstretched) length at rotor angle `rotor_rad`, m: L_free0 - r phi, not below the stop.
     pub fn free_length_m(&self, rotor_rad: f64) -> f64 {
-        (self.free_length_at_zero_m - self.params.spool_radius_m * rotor_rad).max(self.params.min_free_length_m)
+        (self.free_length_at_zero_m - self.params.spool_radius_m * rotor_rad)
+            .max(self.params.min_free_length_m)
     }
 
     /// Rate of change of the free length, m/s (-r w while above the stop).
     pub fn free_length_rate_m_s(&self, rotor_rad: f64, rotor_rad_s: f64) -> f64 {
-        if self.free_length_at_zero_m - self.params.spool_radius_m * rotor_rad > self.params.min_free_length_m {
+        if self.free_length_at_zero_m - self.params.spool_radius_m * rotor_rad
+            > self.params.min_free_length_m
+        {
             -self.params.spool_radius_m * rotor_rad_s
         } else {
             0.0
@@ -82,7 +88,13 @@ impl CableDrive {
     /// Tension for a path length `path_m` changing at `path_rate_m_s` through the body, with the free
     /// length `free_m` changing at `free_rate_m_s`: T = (EA / L_free) s + c s' for stretch s > 0, where
     /// c = damping_time x EA / L_free; never negative (a slack cable carries nothing).
-    pub fn tension(&self, path_m: f64, path_rate_m_s: f64, free_m: f64, free_rate_m_s: f64) -> CableTension {
+    pub fn tension(
+        &self,
+        path_m: f64,
+        path_rate_m_s: f64,
+        free_m: f64,
+        free_rate_m_s: f64,
+    ) -> CableTension {
         let stretch = path_m - free_m;
         if stretch <= 0.0 {
             return CableTension::default();
@@ -93,7 +105,11 @@ impl CableDrive {
         if t <= 0.0 {
             return CableTension::default();
         }
-        CableTension { tension_n: t, stiffness_n_per_m: k, damping_n_s_per_m: c }
+        CableTension {
+            tension_n: t,
+            stiffness_n_per_m: k,
+            damping_n_s_per_m: c,
+        }
     }
 
     /// Elastic energy stored in the cable, J.

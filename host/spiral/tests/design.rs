@@ -254,7 +254,10 @@ fn fig3_smaller_taper_larger_workspace_larger_taper_smaller_objects() {
 
 #[test]
 fn bad_parameters_are_named() {
-    let bad = |p: DesignParams| SpiralDesign::new(p).err().expect("must fail");
+    let bad = |p: DesignParams| match SpiralDesign::new(p) {
+        Ok(_) => panic!("{p:?} must fail"),
+        Err(e) => e,
+    };
     let base = DesignParams::default();
     assert!(matches!(
         bad(DesignParams {

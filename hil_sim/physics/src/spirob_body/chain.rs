@@ -55,7 +55,10 @@ pub(crate) fn build(design: &SpiralDesign, p: &BodyParams) -> (Vec<Link>, Vec<Jo
             let mass = u.mass_kg(p.density_kg_m3, depth);
             let outline = u.outline_m();
             let com = u.area.centroid_m;
-            let bound = outline.iter().map(|v| geometry::norm(geometry::sub(*v, com))).fold(0.0, f64::max);
+            let bound = outline
+                .iter()
+                .map(|v| geometry::norm(geometry::sub(*v, com)))
+                .fold(0.0, f64::max);
             Link {
                 mass_kg: mass,
                 inertia_kg_m2: u.area.polar_moment_m4 * depth * p.density_kg_m3,
@@ -122,20 +125,29 @@ impl Kinematics {
         for j in (0..n - 1).rev() {
             let parent = self.poses[j + 1];
             let origin = parent.apply(joints[j].design.hinge_in_parent_m);
-            self.poses[j] = Pose2 { origin_m: origin, angle_rad: parent.angle_rad + q[j] };
+            self.poses[j] = Pose2 {
+                origin_m: origin,
+                angle_rad: parent.angle_rad + q[j],
+            };
             let w_parent = self.omega_rad_s[j + 1];
             let r = geometry::sub(origin, parent.origin_m);
             self.origin_vel_m_s[j] = geometry::add(self.origin_vel_m_s[j + 1], perp(r, w_parent));
             self.omega_rad_s[j] = w_parent + qd[j];
         }
-        for i in 0..n {
-            self.com_m[i] = self.poses[i].apply(links[i].com_local_m);
+        for ((com, pose), link) in self.com_m.iter_mut().zip(&self.poses).zip(links) {
+            *com = pose.apply(link.com_local_m);
         }
     }
 
     /// Velocity of a world point `p` moving with unit `i`, m/s.
     pub fn point_velocity(&self, i: usize, p: Vec2) -> Vec2 {
-        geometry::add(self.origin_vel_m_s[i], perp(geometry::sub(p, self.poses[i].origin_m), self.omega_rad_s[i]))
+        geometry::add(
+            self.origin_vel_m_s[i],
+            perp(
+                geometry::sub(p, self.poses[i].origin_m),
+                self.omega_rad_s[i],
+            ),
+        )
     }
 
     /// Hinge of joint j (unit j's root-side joint point), world, m.

@@ -7,14 +7,20 @@ use spirob_design::geometry::{self, Vec2};
 /// Closest point on segment a-b to p, and its distance.
 pub(crate) fn closest_on_segment(a: Vec2, b: Vec2, p: Vec2) -> (Vec2, f64) {
     let ab = geometry::sub(b, a);
-    let t = (geometry::dot(geometry::sub(p, a), ab) / geometry::dot(ab, ab).max(1e-300)).clamp(0.0, 1.0);
+    let t = (geometry::dot(geometry::sub(p, a), ab) / geometry::dot(ab, ab).max(1e-300))
+        .clamp(0.0, 1.0);
     let c = geometry::add(a, geometry::scale(ab, t));
     (c, geometry::norm(geometry::sub(p, c)))
 }
 
 /// True when p is inside the convex counter-clockwise polygon.
 fn inside_convex(poly: &[Vec2; 4], p: Vec2) -> bool {
-    (0..4).all(|k| geometry::cross(geometry::sub(poly[(k + 1) % 4], poly[k]), geometry::sub(p, poly[k])) >= 0.0)
+    (0..4).all(|k| {
+        geometry::cross(
+            geometry::sub(poly[(k + 1) % 4], poly[k]),
+            geometry::sub(p, poly[k]),
+        ) >= 0.0
+    })
 }
 
 /// Nearest outline edge to p: (closest point, distance, outward unit normal of that edge).
@@ -42,27 +48,52 @@ pub(crate) struct Penetration {
 
 /// A circle of radius `r` at `centre` against a unit (world outline and halves). The normal points
 /// from the unit to the circle; the point is on the unit's surface.
-pub(crate) fn circle_vs_unit(outline: &[Vec2; 6], halves: &[[Vec2; 4]; 2], centre: Vec2, r: f64) -> Option<Penetration> {
+pub(crate) fn circle_vs_unit(
+    outline: &[Vec2; 6],
+    halves: &[[Vec2; 4]; 2],
+    centre: Vec2,
+    r: f64,
+) -> Option<Penetration> {
     let (closest, dist, edge_normal) = nearest_edge(outline, centre);
     if halves.iter().any(|h| inside_convex(h, centre)) {
-        return Some(Penetration { point_m: closest, normal: edge_normal, depth_m: r + dist });
+        return Some(Penetration {
+            point_m: closest,
+            normal: edge_normal,
+            depth_m: r + dist,
+        });
     }
     if dist >= r {
         return None;
     }
     let d = geometry::sub(centre, closest);
-    let normal = if dist > 1e-12 { geometry::scale(d, 1.0 / dist) } else { edge_normal };
-    Some(Penetration { point_m: closest, normal, depth_m: r - dist })
+    let normal = if dist > 1e-12 {
+        geometry::scale(d, 1.0 / dist)
+    } else {
+        edge_normal
+    };
+    Some(Penetration {
+        point_m: closest,
+        normal,
+        depth_m: r - dist,
+    })
 }
 
 /// A vertex `v` of one unit inside another unit: the normal is the outward normal of the nearest edge
 /// of the penetrated unit (the vertex is pushed along it), the point is the vertex.
-pub(crate) fn vertex_in_unit(outline: &[Vec2; 6], halves: &[[Vec2; 4]; 2], v: Vec2) -> Option<Penetration> {
+pub(crate) fn vertex_in_unit(
+    outline: &[Vec2; 6],
+    halves: &[[Vec2; 4]; 2],
+    v: Vec2,
+) -> Option<Penetration> {
     if !halves.iter().any(|h| inside_convex(h, v)) {
         return None;
     }
     let (_, dist, normal) = nearest_edge(outline, v);
-    Some(Penetration { point_m: v, normal, depth_m: dist })
+    Some(Penetration {
+        point_m: v,
+        normal,
+        depth_m: dist,
+    })
 }
 
 #[cfg(test)]
@@ -71,7 +102,14 @@ mod tests {
 
     fn square() -> ([Vec2; 6], [[Vec2; 4]; 2]) {
         // A 2 x 2 square centred at the origin, split along the x axis like a unit.
-        let outline = [[-1.0, 0.0], [-1.0, -1.0], [1.0, -1.0], [1.0, 0.0], [1.0, 1.0], [-1.0, 1.0]];
+        let outline = [
+            [-1.0, 0.0],
+            [-1.0, -1.0],
+            [1.0, -1.0],
+            [1.0, 0.0],
+            [1.0, 1.0],
+            [-1.0, 1.0],
+        ];
         let halves = [
             [[-1.0, 0.0], [1.0, 0.0], [1.0, 1.0], [-1.0, 1.0]],
             [[1.0, 0.0], [-1.0, 0.0], [-1.0, -1.0], [1.0, -1.0]],

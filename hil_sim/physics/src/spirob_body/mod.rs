@@ -188,7 +188,9 @@ pub enum BodyError {
         dt_s: f64,
     },
     /// A cable input that is not finite or not positive.
-    #[error("{side:?} cable input is invalid (free length {free_length_m} m, rate {free_rate_m_s} m/s)")]
+    #[error(
+        "{side:?} cable input is invalid (free length {free_length_m} m, rate {free_rate_m_s} m/s)"
+    )]
     BadCable {
         /// Which cable.
         side: Side,
@@ -301,9 +303,15 @@ impl System {
 
 impl SpirobBody {
     /// A straight body at rest with the given objects.
-    pub fn new(design: SpiralDesign, params: BodyParams, objects: Vec<ObjectSpec>) -> Result<Self, BodyError> {
+    pub fn new(
+        design: SpiralDesign,
+        params: BodyParams,
+        objects: Vec<ObjectSpec>,
+    ) -> Result<Self, BodyError> {
         if design.params.cables != 2 {
-            return Err(BodyError::NotPlanar { cables: design.params.cables });
+            return Err(BodyError::NotPlanar {
+                cables: design.params.cables,
+            });
         }
         for (name, value) in [
             ("density_kg_m3", params.density_kg_m3),
@@ -311,8 +319,14 @@ impl SpirobBody {
             ("hinge_length_factor", params.hinge_length_factor),
             ("limit_reference_force_n", params.limit_reference_force_n),
             ("limit_penetration_rad", params.limit_penetration_rad),
-            ("contact_stiffness_n_per_m", params.contact_stiffness_n_per_m),
-            ("self_contact_stiffness_n_per_m", params.self_contact_stiffness_n_per_m),
+            (
+                "contact_stiffness_n_per_m",
+                params.contact_stiffness_n_per_m,
+            ),
+            (
+                "self_contact_stiffness_n_per_m",
+                params.self_contact_stiffness_n_per_m,
+            ),
             ("stiction_speed_m_s", params.stiction_speed_m_s),
             ("max_substep_s", params.max_substep_s),
         ] {
@@ -335,7 +349,9 @@ impl SpirobBody {
             }
         }
         let (links, joints) = chain::build(&design, &params);
-        let runs = CableRuns { inside_units_m: design.units.iter().map(|u| u.cable_run_m()).sum() };
+        let runs = CableRuns {
+            inside_units_m: design.units.iter().map(|u| u.cable_run_m()).sum(),
+        };
         let n = joints.len();
         let mut body = Self {
             design,
@@ -361,7 +377,10 @@ impl SpirobBody {
     /// Adds an object; returns its index.
     pub fn add_object(&mut self, spec: ObjectSpec) -> Result<usize, BodyError> {
         let index = self.objects.len();
-        let bad = |what: &str| BodyError::BadObject { index, what: what.to_string() };
+        let bad = |what: &str| BodyError::BadObject {
+            index,
+            what: what.to_string(),
+        };
         if !(spec.diameter_m.is_finite() && spec.diameter_m > 0.0) {
             return Err(bad("diameter must be finite and positive"));
         }
@@ -381,7 +400,9 @@ impl SpirobBody {
         }
         let dof = match spec.mount {
             ObjectMount::Fixed => None,
-            ObjectMount::Free { .. } => Some(self.joints.len() + 3 * self.object_dof.iter().flatten().count()),
+            ObjectMount::Free { .. } => {
+                Some(self.joints.len() + 3 * self.object_dof.iter().flatten().count())
+            }
         };
         self.object_dof.push(dof);
         self.objects.push(ObjectState {
@@ -427,10 +448,14 @@ impl SpirobBody {
     pub fn set_joint_state(&mut self, q: &[f64], qd: &[f64]) -> Result<(), BodyError> {
         let n = self.joints.len();
         if q.len() != n || qd.len() != n {
-            return Err(BodyError::BadJointState { what: format!("expected {n} angles and speeds") });
+            return Err(BodyError::BadJointState {
+                what: format!("expected {n} angles and speeds"),
+            });
         }
         if q.iter().chain(qd).any(|v| !v.is_finite()) {
-            return Err(BodyError::BadJointState { what: "values must be finite".into() });
+            return Err(BodyError::BadJointState {
+                what: "values must be finite".into(),
+            });
         }
         self.q.copy_from_slice(q);
         self.qd.copy_from_slice(qd);
@@ -466,7 +491,12 @@ impl SpirobBody {
     /// Path length of a cable through the body (root unit's hole to the tip knot), m.
     pub fn cable_path_m(&self, side: Side) -> f64 {
         self.runs.inside_units_m
-            + self.joints.iter().zip(&self.q).map(|(j, &q)| j.design.cable_gap_m(q, side)).sum::<f64>()
+            + self
+                .joints
+                .iter()
+                .zip(&self.q)
+                .map(|(j, &q)| j.design.cable_gap_m(q, side))
+                .sum::<f64>()
     }
 
     /// Rate of change of a cable's path length, m/s.
@@ -491,18 +521,22 @@ impl SpirobBody {
     /// Sets the external force on an object's centre (a load to hold), N.
     pub fn set_object_force(&mut self, index: usize, force_n: Vec2) -> Result<(), BodyError> {
         if !(force_n[0].is_finite() && force_n[1].is_finite()) {
-            return Err(BodyError::BadObject { index, what: "applied force must be finite".into() });
+            return Err(BodyError::BadObject {
+                index,
+                what: "applied force must be finite".into(),
+            });
         }
-        let o = self
-            .objects
-            .get_mut(index)
-            .ok_or(BodyError::BadObject { index, what: "no such object".into() })?;
+        let o = self.objects.get_mut(index).ok_or(BodyError::BadObject {
+            index,
+            what: "no such object".into(),
+        })?;
         o.applied_force_n = force_n;
         Ok(())
     }
 
     fn refresh_kinematics(&mut self) {
-        self.kin.update(&self.links, &self.joints, &self.q, &self.qd);
+        self.kin
+            .update(&self.links, &self.joints, &self.q, &self.qd);
     }
 
     fn dof_count(&self) -> usize {
@@ -517,7 +551,11 @@ impl SpirobBody {
                 && c.routing_length_m.is_finite()
                 && c.routing_length_m >= 0.0)
             {
-                return Err(BodyError::BadCable { side, free_length_m: c.free_length_m, free_rate_m_s: c.free_rate_m_s });
+                return Err(BodyError::BadCable {
+                    side,
+                    free_length_m: c.free_length_m,
+                    free_rate_m_s: c.free_rate_m_s,
+                });
             }
         }
         Ok(())
@@ -526,7 +564,12 @@ impl SpirobBody {
     /// Advances the body by `dt_s` (split into sub-steps of at most `max_substep_s`), with the cables'
     /// free lengths moving linearly from their given values at the rates given. Returns the cable
     /// tensions at the end, N: [left, right].
-    pub fn step(&mut self, dt_s: f64, cables: [CableInput; 2], drives: &[CableDrive; 2]) -> Result<[f64; 2], BodyError> {
+    pub fn step(
+        &mut self,
+        dt_s: f64,
+        cables: [CableInput; 2],
+        drives: &[CableDrive; 2],
+    ) -> Result<[f64; 2], BodyError> {
         if !(dt_s.is_finite() && dt_s > 0.0) {
             return Err(BodyError::BadTimeStep { dt_s });
         }
@@ -536,16 +579,27 @@ impl SpirobBody {
         let saved = self.snapshot();
         let start = self.time_s;
         for s in 0..n {
-            if self.adaptive_substep(start + h * s as f64, h, start, &cables, drives, 0).is_err() {
+            if self
+                .adaptive_substep(start + h * s as f64, h, start, &cables, drives, 0)
+                .is_err()
+            {
                 self.restore(saved);
-                return Err(BodyError::Diverged { time_s: self.time_s });
+                return Err(BodyError::Diverged {
+                    time_s: self.time_s,
+                });
             }
         }
         Ok(self.tensions)
     }
 
     fn snapshot(&self) -> (Vec<f64>, Vec<f64>, Vec<ObjectState>, f64, [f64; 2]) {
-        (self.q.clone(), self.qd.clone(), self.objects.clone(), self.time_s, self.tensions)
+        (
+            self.q.clone(),
+            self.qd.clone(),
+            self.objects.clone(),
+            self.time_s,
+            self.tensions,
+        )
     }
 
     fn restore(&mut self, s: (Vec<f64>, Vec<f64>, Vec<ObjectState>, f64, [f64; 2])) {
@@ -570,7 +624,11 @@ impl SpirobBody {
         });
         let saved = self.snapshot();
         let ok = self.substep(h, &input, drives).is_ok()
-            && self.q.iter().zip(&saved.0).all(|(a, b)| (a - b).abs() <= 0.05);
+            && self
+                .q
+                .iter()
+                .zip(&saved.0)
+                .all(|(a, b)| (a - b).abs() <= 0.05);
         if ok {
             return Ok(());
         }
@@ -582,7 +640,12 @@ impl SpirobBody {
         self.adaptive_substep(t + 0.5 * h, 0.5 * h, start, cables, drives, depth + 1)
     }
 
-    fn substep(&mut self, h: f64, cables: &[CableInput; 2], drives: &[CableDrive; 2]) -> Result<(), ()> {
+    fn substep(
+        &mut self,
+        h: f64,
+        cables: &[CableInput; 2],
+        drives: &[CableDrive; 2],
+    ) -> Result<(), ()> {
         let nj = self.joints.len();
         let ndof = self.dof_count();
         // The kinematics are current: every change of state refreshes them.
@@ -608,7 +671,11 @@ impl SpirobBody {
         };
         // Inertia and rigid-body forces.
         let mut m = vec![0.0; nj * nj];
-        let masses: Vec<(f64, f64)> = self.links.iter().map(|l| (l.mass_kg, l.inertia_kg_m2)).collect();
+        let masses: Vec<(f64, f64)> = self
+            .links
+            .iter()
+            .map(|l| (l.mass_kg, l.inertia_kg_m2))
+            .collect();
         chain::weighted_composite(&masses, &self.kin, &mut m);
         for i in 0..nj {
             for j in 0..nj {
@@ -661,8 +728,11 @@ impl SpirobBody {
             }
             let path = cables[k].routing_length_m + self.cable_path_m(side);
             let rate = self.cable_path_rate_m_s(side);
-            let CableTension { tension_n, stiffness_n_per_m, damping_n_s_per_m } =
-                drives[k].tension(path, rate, cables[k].free_length_m, cables[k].free_rate_m_s);
+            let CableTension {
+                tension_n,
+                stiffness_n_per_m,
+                damping_n_s_per_m,
+            } = drives[k].tension(path, rate, cables[k].free_length_m, cables[k].free_rate_m_s);
             self.tensions[k] = tension_n;
             if tension_n > 0.0 {
                 sys.add_term(&row, -tension_n, stiffness_n_per_m, damping_n_s_per_m);
@@ -672,7 +742,13 @@ impl SpirobBody {
         self.add_table_friction(&mut sys, &mut row);
         // Solve (M + h D + h^2 K) dv = h (f - h K v).
         let rhs = (&sys.f - &sys.kv * h) * h;
-        let dv = sys.a.clone().cholesky().map(|c| c.solve(&rhs)).or_else(|| sys.a.clone().lu().solve(&rhs)).ok_or(())?;
+        let dv = sys
+            .a
+            .clone()
+            .cholesky()
+            .map(|c| c.solve(&rhs))
+            .or_else(|| sys.a.clone().lu().solve(&rhs))
+            .ok_or(())?;
         let v_new = &sys.v + dv;
         if v_new.iter().any(|x| !x.is_finite()) {
             return Err(());
@@ -700,7 +776,10 @@ impl SpirobBody {
             Party::Unit(i) => self.kin.point_velocity(i, p),
             Party::Object(k) => {
                 let o = &self.objects[k];
-                geometry::add(o.velocity_m_s, chain::perp(geometry::sub(p, o.centre_m), o.angular_velocity_rad_s))
+                geometry::add(
+                    o.velocity_m_s,
+                    chain::perp(geometry::sub(p, o.centre_m), o.angular_velocity_rad_s),
+                )
             }
         }
     }
@@ -730,7 +809,12 @@ impl SpirobBody {
         let mut halves = Vec::with_capacity(self.links.len());
         for (pose, link) in self.kin.poses.iter().zip(&self.links) {
             let (sin, cos) = pose.angle_rad.sin_cos();
-            let map = |v: Vec2| [pose.origin_m[0] + cos * v[0] - sin * v[1], pose.origin_m[1] + sin * v[0] + cos * v[1]];
+            let map = |v: Vec2| {
+                [
+                    pose.origin_m[0] + cos * v[0] - sin * v[1],
+                    pose.origin_m[1] + sin * v[0] + cos * v[1],
+                ]
+            };
             outlines.push(link.outline_m.map(map));
             halves.push(link.halves_m.map(|h| h.map(map)));
         }
@@ -748,10 +832,15 @@ impl SpirobBody {
         for (k, o) in self.objects.iter().enumerate() {
             let r = 0.5 * o.spec.diameter_m;
             for i in 0..self.links.len() {
-                if !within(o.centre_m, self.kin.com_m[i], self.links[i].bound_radius_m + r) {
+                if !within(
+                    o.centre_m,
+                    self.kin.com_m[i],
+                    self.links[i].bound_radius_m + r,
+                ) {
                     continue;
                 }
-                if let Some(pen) = contact::circle_vs_unit(&outlines[i], &halves[i], o.centre_m, r) {
+                if let Some(pen) = contact::circle_vs_unit(&outlines[i], &halves[i], o.centre_m, r)
+                {
                     out.push((Party::Unit(i), Party::Object(k), pen));
                 }
             }
@@ -765,12 +854,15 @@ impl SpirobBody {
                         continue;
                     }
                     for (owner, visitor) in [(a, b), (b, a)] {
-                        let (centre, radius) = (self.kin.com_m[owner], self.links[owner].bound_radius_m);
+                        let (centre, radius) =
+                            (self.kin.com_m[owner], self.links[owner].bound_radius_m);
                         for &v in &outlines[visitor] {
                             if !within(v, centre, radius) {
                                 continue;
                             }
-                            if let Some(pen) = contact::vertex_in_unit(&outlines[owner], &halves[owner], v) {
+                            if let Some(pen) =
+                                contact::vertex_in_unit(&outlines[owner], &halves[owner], v)
+                            {
                                 out.push((Party::Unit(owner), Party::Unit(visitor), pen));
                             }
                         }
@@ -791,13 +883,17 @@ impl SpirobBody {
         for (pusher, pushed, pen) in self.penetrations() {
             let n = pen.normal;
             let t = [-n[1], n[0]];
-            let rel = geometry::sub(self.party_velocity(pusher, pen.point_m), self.party_velocity(pushed, pen.point_m));
+            let rel = geometry::sub(
+                self.party_velocity(pusher, pen.point_m),
+                self.party_velocity(pushed, pen.point_m),
+            );
             let depth_rate = geometry::dot(n, rel);
             let k = match pushed {
                 Party::Object(_) => p.contact_stiffness_n_per_m,
                 Party::Unit(_) => p.self_contact_stiffness_n_per_m,
             };
-            let normal = (k * pen.depth_m * (1.0 + p.contact_damping_s_per_m * depth_rate)).max(0.0);
+            let normal =
+                (k * pen.depth_m * (1.0 + p.contact_damping_s_per_m * depth_rate)).max(0.0);
             if normal <= 0.0 {
                 continue;
             }
@@ -852,7 +948,13 @@ impl SpirobBody {
             let weights: Vec<(f64, f64)> = (0..self.links.len())
                 .map(|i| {
                     let speed = geometry::norm(self.kin.point_velocity(i, self.kin.com_m[i]));
-                    (secant(p.table_friction * self.links[i].mass_kg * p.table_gravity_m_s2, speed), 0.0)
+                    (
+                        secant(
+                            p.table_friction * self.links[i].mass_kg * p.table_gravity_m_s2,
+                            speed,
+                        ),
+                        0.0,
+                    )
                 })
                 .collect();
             let mut d = vec![0.0; nj * nj];
@@ -871,7 +973,11 @@ impl SpirobBody {
                 let damping = secant(weight, geometry::norm(o.velocity_m_s));
                 let r = 0.5 * o.spec.diameter_m;
                 let spin = secant(weight * 2.0 / 3.0 * r, (o.angular_velocity_rad_s * r).abs()) * r;
-                let terms = [(d, damping, o.velocity_m_s[0]), (d + 1, damping, o.velocity_m_s[1]), (d + 2, spin, o.angular_velocity_rad_s)];
+                let terms = [
+                    (d, damping, o.velocity_m_s[0]),
+                    (d + 1, damping, o.velocity_m_s[1]),
+                    (d + 2, spin, o.angular_velocity_rad_s),
+                ];
                 for (dof, c, vel) in terms {
                     row.iter_mut().for_each(|r| *r = 0.0);
                     row[dof] = 1.0;
@@ -886,7 +992,11 @@ impl SpirobBody {
     pub fn energy_j(&self, cables: &[CableInput; 2], drives: &[CableDrive; 2]) -> f64 {
         let nj = self.joints.len();
         let mut m = vec![0.0; nj * nj];
-        let masses: Vec<(f64, f64)> = self.links.iter().map(|l| (l.mass_kg, l.inertia_kg_m2)).collect();
+        let masses: Vec<(f64, f64)> = self
+            .links
+            .iter()
+            .map(|l| (l.mass_kg, l.inertia_kg_m2))
+            .collect();
         chain::weighted_composite(&masses, &self.kin, &mut m);
         let mut e = 0.0;
         for i in 0..nj {
@@ -918,7 +1028,10 @@ impl SpirobBody {
             e += 0.5 * k * pen.depth_m * pen.depth_m;
         }
         for (k, side) in [Side::Left, Side::Right].into_iter().enumerate() {
-            e += drives[k].energy_j(cables[k].routing_length_m + self.cable_path_m(side), cables[k].free_length_m);
+            e += drives[k].energy_j(
+                cables[k].routing_length_m + self.cable_path_m(side),
+                cables[k].free_length_m,
+            );
         }
         e
     }

@@ -19,7 +19,9 @@ pub fn trailing_mean(samples: &[f64], n: usize) -> f64 {
 
 /// Largest 20 ms mean of the right current after the first 0.3 s of a free reach.
 pub fn free_reach_max_a(reach: &FreeReach) -> f64 {
-    (300..reach.right_current_a.len()).map(|k| trailing_mean(&reach.right_current_a[..=k], 20)).fold(f64::MIN, f64::max)
+    (300..reach.right_current_a.len())
+        .map(|k| trailing_mean(&reach.right_current_a[..=k], 20))
+        .fold(f64::MIN, f64::max)
 }
 
 /// What the grasp sequence saw.
@@ -33,13 +35,22 @@ pub struct Grasp {
 /// the 20 ms mean right current passes `threshold_a`; wrap (right held still, left current ramped to
 /// zero in 0.5 s); grasp (right at constant speed until the current passes `grasp_a`); hold (right
 /// held still) until `total_ms`.
-pub fn grasp_sequence(st: &mut SpirobStation, threshold_a: f64, grasp_a: f64, total_ms: usize) -> Grasp {
+pub fn grasp_sequence(
+    st: &mut SpirobStation,
+    threshold_a: f64,
+    grasp_a: f64,
+    total_ms: usize,
+) -> Grasp {
     let r = st.params().cable.spool_radius_m;
     let hold_a = HOLD_N * r / st.params().motor.torque_constant_nm_per_a;
     let speed = SPEED_M_S / r;
     let mut right = SpeedPi::new(st.params().motor.current_limit_a);
     let (mut stage, mut ramp) = (0, 1.0_f64);
-    let mut out = Grasp { right_current_a: Vec::new(), detected_ms: None, first_contact_ms: None };
+    let mut out = Grasp {
+        right_current_a: Vec::new(),
+        detected_ms: None,
+        first_contact_ms: None,
+    };
     for ms in 0..total_ms {
         let mean = trailing_mean(&out.right_current_a, 20);
         match stage {
@@ -56,8 +67,13 @@ pub fn grasp_sequence(st: &mut SpirobStation, threshold_a: f64, grasp_a: f64, to
         }
         let target = if stage == 0 || stage == 2 { speed } else { 0.0 };
         let i_right = right.current_a(target, st.motor(Side::Right).speed_rad_s, 1e-3);
-        st.step(1e-3, [Drive::Current(hold_a * ramp), Drive::Current(i_right)]).expect("station step");
-        out.right_current_a.push(st.motor(Side::Right).current_measured_a);
+        st.step(
+            1e-3,
+            [Drive::Current(hold_a * ramp), Drive::Current(i_right)],
+        )
+        .expect("station step");
+        out.right_current_a
+            .push(st.motor(Side::Right).current_measured_a);
         if out.first_contact_ms.is_none() && st.objects().iter().any(|o| o.in_contact()) {
             out.first_contact_ms = Some(ms);
         }

@@ -1,6 +1,7 @@
 //! `cell spirob design`: builds a SpiRob body from the logarithmic spiral (SpiRobs paper, equations
 //! 1-8), prints its figures and unit table, and writes a printable STL and an SVG drawing.
 
+use std::io::Write as _;
 use std::path::PathBuf;
 
 use anyhow::Context as _;
@@ -56,16 +57,25 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.taper_deg, args.length_mm, args.tip_mm, args.step_deg, args.cables, args.depth_mm, args.cable_arm
         )
     })?;
-    print!("{}", report::summary(&design));
-    println!();
-    print!("{}", report::unit_table(&design));
-    println!();
+    match write_outputs(&design, &args) {
+        // The reader went away (`| head`): nothing more to say.
+        Err(e)
+            if e.downcast_ref::<std::io::Error>().map(std::io::Error::kind)
+                == Some(std::io::ErrorKind::BrokenPipe) =>
+        {
+            Ok(())
+        }
+        other => other,
+    }
+}
 
+fn write_outputs(design: &SpiralDesign, args: &Args) -> anyhow::Result<()> {
+    // Files first, so that a closed stdout does not stop them being written.
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
-    if design.params.cables == 2 {
+    let stl_note = if design.params.cables == 2 {
         let body = mesh::body_mesh(
-            &design,
+            design,
             &MeshOptions {
                 hole_m: args.hole_mm * 1e-3,
                 ..Default::default()
@@ -77,17 +87,26 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
         );
         mesh::write_stl(&body, &mut file).with_context(|| format!("writing {}", path.display()))?;
-        println!(
+        format!(
             "wrote {} ({} triangles, watertight, mm)",
             path.display(),
             body.triangles.len()
-        );
+        )
     } else {
-        println!("no STL: the printable mesh is built for the 2-cable planar body only");
-    }
-    let path = args.out.join("spirob_body.svg");
-    std::fs::write(&path, drawing::body_svg(&design))
-        .with_context(|| format!("writing {}", path.display()))?;
-    println!("wrote {} (packed spiral and uncurled body)", path.display());
+        "no STL: the printable mesh is built for the 2-cable planar body only".to_string()
+    };
+    let svg_path = args.out.join("spirob_body.svg");
+    std::fs::write(&svg_path, drawing::body_svg(design))
+        .with_context(|| format!("writing {}", svg_path.display()))?;
+
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "{}", report::summary(design))?;
+    writeln!(out, "{}", report::unit_table(design))?;
+    writeln!(out, "{stl_note}")?;
+    writeln!(
+        out,
+        "wrote {} (packed spiral and uncurled body)",
+        svg_path.display()
+    )?;
     Ok(())
 }
