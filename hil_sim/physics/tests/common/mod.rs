@@ -29,6 +29,8 @@ pub struct Grasp {
     pub right_current_a: Vec<f64>,
     pub detected_ms: Option<usize>,
     pub first_contact_ms: Option<usize>,
+    /// First time the object's normal force exceeded 0.5 N.
+    pub firm_contact_ms: Option<usize>,
 }
 
 /// The paper's sequence (Fig. 5), open loop: reach (right cable at constant speed, left holding) until
@@ -50,6 +52,7 @@ pub fn grasp_sequence(
         right_current_a: Vec::new(),
         detected_ms: None,
         first_contact_ms: None,
+        firm_contact_ms: None,
     };
     for ms in 0..total_ms {
         let mean = trailing_mean(&out.right_current_a, 20);
@@ -76,6 +79,9 @@ pub fn grasp_sequence(
             .push(st.motor(Side::Right).current_measured_a);
         if out.first_contact_ms.is_none() && st.objects().iter().any(|o| o.in_contact()) {
             out.first_contact_ms = Some(ms);
+        }
+        if out.firm_contact_ms.is_none() && st.objects().iter().any(|o| o.contact_normal_n > 0.5) {
+            out.firm_contact_ms = Some(ms);
         }
     }
     out
