@@ -1,7 +1,4 @@
-//! Physics models of the cell for the simulator, in SI units, stepped with an explicit time step.
-//!
-//! Modules are independent models; each documents its equations, parameters and their sources.
-
+#![doc = include_str!("../README.md")]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 

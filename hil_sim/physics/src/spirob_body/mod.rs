@@ -670,13 +670,7 @@ impl SpirobBody {
             nonzero: Vec::with_capacity(ndof),
         };
         // Inertia and rigid-body forces.
-        let mut m = vec![0.0; nj * nj];
-        let masses: Vec<(f64, f64)> = self
-            .links
-            .iter()
-            .map(|l| (l.mass_kg, l.inertia_kg_m2))
-            .collect();
-        chain::weighted_composite(&masses, &self.kin, &mut m);
+        let m = self.mass_matrix();
         for i in 0..nj {
             for j in 0..nj {
                 sys.a[(i, j)] = m[i * nj + j];
@@ -987,9 +981,8 @@ impl SpirobBody {
         }
     }
 
-    /// Mechanical energy of the body and objects, J: kinetic, elastic joints, joint-limit and contact
-    /// penalties, in-plane gravity, and the cables' strain for the given free lengths.
-    pub fn energy_j(&self, cables: &[CableInput; 2], drives: &[CableDrive; 2]) -> f64 {
+    /// Joint-space mass matrix in the current state (row-major, joints x joints), kg m^2.
+    fn mass_matrix(&self) -> Vec<f64> {
         let nj = self.joints.len();
         let mut m = vec![0.0; nj * nj];
         let masses: Vec<(f64, f64)> = self
@@ -998,6 +991,14 @@ impl SpirobBody {
             .map(|l| (l.mass_kg, l.inertia_kg_m2))
             .collect();
         chain::weighted_composite(&masses, &self.kin, &mut m);
+        m
+    }
+
+    /// Mechanical energy of the body and objects, J: kinetic, elastic joints, joint-limit and contact
+    /// penalties, in-plane gravity, and the cables' strain for the given free lengths.
+    pub fn energy_j(&self, cables: &[CableInput; 2], drives: &[CableDrive; 2]) -> f64 {
+        let nj = self.joints.len();
+        let m = self.mass_matrix();
         let mut e = 0.0;
         for i in 0..nj {
             for j in 0..nj {
