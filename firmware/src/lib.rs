@@ -1,3 +1,36 @@
-//! no_std board logic of the cell: SpiRob controller, wrist F/T with admittance, gripper.
+//! `no_std` board logic of the cell: no heap, no panic on any input, time passed in.
+//!
+//! The same code runs on the boards (`firmware/boards/*`), in the simulator (`hil_sim`) and in unit
+//! tests: hardware comes in through [`io::CanTx`] (a place to put frames) and the methods that take
+//! received frames; time comes in as a `now_us` argument.
+//!
+//! - [`node`]: what every board does on the cell bus: heartbeats, host liveness, emergency stop,
+//!   parameters with range checks, command acknowledgements, fault reports;
+//! - [`contact`]: contact detection from motor current (calibrated threshold, low-pass, debounce),
+//!   shared by the SpiRob controller and the gripper;
+//! - [`filter`], [`pi`]: the small numerical pieces;
+//! - [`spirob`]: the SpiRob controller (GM6020 driver, grasp strategy, faults).
 #![cfg_attr(not(test), no_std)]
 #![forbid(unsafe_code)]
+#![deny(missing_docs)]
+#![deny(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::indexing_slicing
+)]
+
+pub mod contact;
+pub mod filter;
+pub mod io;
+pub mod node;
+pub mod pi;
+pub mod spirob;
+
+/// This firmware's version, in every heartbeat.
+pub const FIRMWARE_VERSION: cell_protocol::msg::FirmwareVersion =
+    cell_protocol::msg::FirmwareVersion {
+        major: 0,
+        minor: 1,
+        patch: 0,
+    };

@@ -55,6 +55,13 @@ impl core::fmt::Display for Gm6020Error {
 }
 
 impl MotorId {
+    /// Motor 1.
+    pub const ONE: MotorId = MotorId(1);
+    /// Motor 2.
+    pub const TWO: MotorId = MotorId(2);
+    /// Motor 3.
+    pub const THREE: MotorId = MotorId(3);
+
     /// Validates a motor id.
     pub const fn new(n: u8) -> Result<MotorId, Gm6020Error> {
         if n >= 1 && n <= 7 {

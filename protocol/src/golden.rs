@@ -274,6 +274,17 @@ pub const VECTORS: &[Golden] = &[
             grasped: true,
         }),
     },
+    Golden {
+        name: "sim_place_object",
+        source: 1,
+        destination: 10,
+        transfer_id: 0,
+        message: Message::SimControl(SimCommand::PlaceObject {
+            diameter_um: 30_000,
+            mass_mg: 100_000,
+            fixed: true,
+        }),
+    },
 ];
 
 #[cfg(test)]

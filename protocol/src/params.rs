@@ -260,7 +260,7 @@ pub const SPIROB: &[ParamSpec] = &[
         "m",
         0.002,
         0.1,
-        0.015,
+        0.012,
         "cable spool radius on each motor"
     ),
     f32p!(
@@ -271,6 +271,51 @@ pub const SPIROB: &[ParamSpec] = &[
         1.0,
         0.03,
         "absolute margin added to the contact threshold"
+    ),
+    f32p!(
+        0x0110,
+        "reach_travel",
+        "m",
+        0.005,
+        0.5,
+        0.075,
+        "right cable travel of a full reach (calibration length; reaching stops there)"
+    ),
+    f32p!(
+        0x0111,
+        "hold_current",
+        "A",
+        0.0,
+        1.0,
+        0.0324,
+        "left motor current while packed and reaching (2 N on a 12 mm spool)"
+    ),
+    f32p!(
+        0x0112,
+        "pretension_current",
+        "A",
+        0.0,
+        0.5,
+        0.0081,
+        "right motor current while packed (keeps the cable taut)"
+    ),
+    f32p!(
+        0x0113,
+        "position_gain",
+        "1/s",
+        0.1,
+        200.0,
+        20.0,
+        "position hold: speed command per position error"
+    ),
+    f32p!(
+        0x0114,
+        "cable_accel",
+        "m/s^2",
+        0.01,
+        10.0,
+        0.5,
+        "speed-mode set points ramp at this acceleration (no start-up current spike)"
     ),
 ];
 

@@ -3,4 +3,6 @@
 //! logic against the physics of `cell-physics`.
 #![deny(missing_docs)]
 
+pub mod boards;
+pub mod scenario;
 pub mod vbus;

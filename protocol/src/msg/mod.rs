@@ -8,6 +8,7 @@
 pub mod common;
 pub mod fixed;
 pub mod gripper;
+pub mod sim;
 pub mod spirob;
 pub mod wrist;
 
@@ -16,6 +17,7 @@ use postcard::experimental::max_size::MaxSize;
 
 pub use common::*;
 pub use gripper::*;
+pub use sim::*;
 pub use spirob::*;
 pub use wrist::*;
 
@@ -202,6 +204,8 @@ catalogue! {
     ParamSet(ParamSet) = 0x401, Configuration, "param_set";
     /// A parameter's value, or why the request failed.
     ParamReply(ParamReply) = 0x402, Configuration, "param_reply";
+    /// Simulator control (virtual bus only; real boards ignore it).
+    SimControl(SimCommand) = 0x7F0, Bulk, "sim_control";
 }
 
 /// The name of a raw kind, or "unknown".

@@ -1,0 +1,549 @@
+//! What every board does on the cell bus, whatever it controls: sending and receiving messages,
+//! heartbeats at 10 Hz, host liveness, emergency stop, parameters with range checks, command
+//! acknowledgements and fault reports. The board's own logic gets what is left as [`Event`]s.
+
+use crate::io::CanTx;
+use cell_protocol::frame::CanFrame;
+use cell_protocol::id::{Destination, NodeId};
+use cell_protocol::msg::{
+    BoardKind, BoardState, CommandAck, ErrorCounters, FaultCode, FaultReport, Heartbeat, Message,
+    MessageKind, ParamError, ParamReply, ParamValue, Rejection,
+};
+use cell_protocol::node::{
+    PayloadBuf, ReceiveError, Receiver, Sender, DEFAULT_TRANSFER_TIMEOUT_US,
+};
+use cell_protocol::params::{self, ParamSpec};
+use cell_protocol::transfer::{Mtu, TransferId};
+
+/// Heartbeat period, µs (10 Hz).
+pub const HEARTBEAT_PERIOD_US: u64 = 100_000;
+
+/// The most parameters a board has (common + its own).
+pub const MAX_PARAMS: usize = 24;
+
+/// Parameter id of the host liveness timeout (common to all boards).
+pub const PARAM_HOST_TIMEOUT: u16 = 0x0001;
+
+/// A board's identity.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct NodeConfig {
+    /// This board's node id.
+    pub node: NodeId,
+    /// The host's node id.
+    pub host: NodeId,
+    /// What this board is.
+    pub board: BoardKind,
+}
+
+/// What the board's own logic must act on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Event {
+    /// A message for the board (commands, setpoints, time sync...), with who sent it and its transfer id.
+    Message {
+        /// The message.
+        message: Message,
+        /// Its sender.
+        source: NodeId,
+        /// Its transfer id (acknowledgements name it).
+        transfer_id: TransferId,
+    },
+    /// A parameter changed (already range-checked and stored).
+    ParamChanged(u16, ParamValue),
+    /// Emergency stop engaged (true) or released (false).
+    EmergencyStop(bool),
+    /// The host has been silent for longer than its timeout.
+    HostLost,
+}
+
+/// The parameters of a board: the common ones, then its own (protocol `params`), with values.
+#[derive(Debug, Clone, Copy)]
+pub struct ParamStore {
+    specs: [Option<&'static ParamSpec>; MAX_PARAMS],
+    values: [ParamValue; MAX_PARAMS],
+}
+
+impl ParamStore {
+    /// Defaults for a board kind.
+    pub fn new(kind: BoardKind) -> ParamStore {
+        let (common, own) = params::board_params(kind);
+        let mut specs = [None; MAX_PARAMS];
+        let mut values = [ParamValue::U32(0); MAX_PARAMS];
+        for ((slot, value), spec) in specs
+            .iter_mut()
+            .zip(values.iter_mut())
+            .zip(common.iter().chain(own.iter()))
+        {
+            *slot = Some(spec);
+            *value = spec.default;
+        }
+        ParamStore { specs, values }
+    }
+
+    fn index(&self, id: u16) -> Option<usize> {
+        self.specs
+            .iter()
+            .position(|s| s.is_some_and(|s| s.id == id))
+    }
+
+    /// The value of a parameter.
+    pub fn get(&self, id: u16) -> Option<ParamValue> {
+        self.index(id).and_then(|i| self.values.get(i).copied())
+    }
+
+    /// A real parameter's value (0 if absent or of another type).
+    pub fn f32(&self, id: u16) -> f32 {
+        match self.get(id) {
+            Some(ParamValue::F32(v)) => v,
+            _ => 0.0,
+        }
+    }
+
+    /// An unsigned parameter's value (0 if absent or of another type).
+    pub fn u32(&self, id: u16) -> u32 {
+        match self.get(id) {
+            Some(ParamValue::U32(v)) => v,
+            _ => 0,
+        }
+    }
+
+    /// Checks and stores a value.
+    pub fn set(&mut self, id: u16, value: ParamValue) -> Result<ParamValue, ParamError> {
+        let i = self.index(id).ok_or(ParamError::Unknown)?;
+        let spec = self
+            .specs
+            .get(i)
+            .copied()
+            .flatten()
+            .ok_or(ParamError::Unknown)?;
+        if !spec.writable {
+            return Err(ParamError::ReadOnly);
+        }
+        let v = spec.check(value)?;
+        if let Some(slot) = self.values.get_mut(i) {
+            *slot = v;
+        }
+        Ok(v)
+    }
+}
+
+/// The board-independent part of a board.
+pub struct NodeCore {
+    config: NodeConfig,
+    sender: Sender,
+    receiver: Receiver<6>,
+    /// Parameters (read by the board's logic).
+    pub params: ParamStore,
+    host_seen_us: Option<u64>,
+    host_lost: bool,
+    boot_us: Option<u64>,
+    next_heartbeat_us: u64,
+    estop: bool,
+    errors: ErrorCounters,
+    tx_dropped: u32,
+    /// Host time at the last time sync, and our time then (µs).
+    time_sync: Option<(u32, u64)>,
+}
+
+impl NodeCore {
+    /// A board's core, before its first tick.
+    pub fn new(config: NodeConfig) -> NodeCore {
+        NodeCore {
+            config,
+            sender: Sender::new(config.node, Mtu::Classic),
+            receiver: Receiver::new(Some(config.node), DEFAULT_TRANSFER_TIMEOUT_US),
+            params: ParamStore::new(config.board),
+            host_seen_us: None,
+            host_lost: false,
+            boot_us: None,
+            next_heartbeat_us: 0,
+            estop: false,
+            errors: ErrorCounters::default(),
+            tx_dropped: 0,
+            time_sync: None,
+        }
+    }
+
+    /// Identity.
+    pub fn config(&self) -> NodeConfig {
+        self.config
+    }
+
+    /// Emergency stop engaged.
+    pub fn estopped(&self) -> bool {
+        self.estop
+    }
+
+    /// Whether the host is present (seen, and not lost since).
+    pub fn host_present(&self) -> bool {
+        self.host_seen_us.is_some() && !self.host_lost
+    }
+
+    /// Frames that could not be queued for sending.
+    pub fn tx_dropped(&self) -> u32 {
+        self.tx_dropped
+    }
+
+    /// The host's clock as of our `now_us`, from the last time sync (µs, wrapping).
+    pub fn host_time_us(&self, now_us: u64) -> Option<u32> {
+        self.time_sync
+            .map(|(host, ours)| host.wrapping_add(now_us.saturating_sub(ours) as u32))
+    }
+
+    /// Counts an error reported by the CAN controller (the board image calls it).
+    pub fn set_can_error_counters(&mut self, tx: u8, rx: u8, bus_off: u16) {
+        self.errors.can_tx_errors = tx;
+        self.errors.can_rx_errors = rx;
+        self.errors.bus_off = bus_off;
+    }
+
+    /// Takes one frame from the cell bus. `busy` says whether the board's state forbids parameter
+    /// writes now (answered with `ParamError::Busy`).
+    pub fn on_frame(
+        &mut self,
+        frame: &CanFrame,
+        now_us: u64,
+        busy: bool,
+        tx: &mut impl CanTx,
+    ) -> Option<Event> {
+        self.boot_us.get_or_insert(now_us);
+        let received = match self.receiver.accept(frame, now_us) {
+            Ok(Some(r)) => r,
+            Ok(None) => return None,
+            Err(e) => {
+                match e {
+                    ReceiveError::Decode(_) => {
+                        self.errors.decode_errors = self.errors.decode_errors.saturating_add(1);
+                    }
+                    _ => {
+                        self.errors.transfer_errors = self.errors.transfer_errors.saturating_add(1);
+                    }
+                }
+                return None;
+            }
+        };
+        let source = received.id.source;
+        if source == self.config.host {
+            self.host_seen_us = Some(now_us);
+            self.host_lost = false;
+        }
+        match received.message {
+            Message::EmergencyStop(e) => {
+                self.estop = e.engaged;
+                Some(Event::EmergencyStop(e.engaged))
+            }
+            Message::TimeSync(t) => {
+                if source == self.config.host {
+                    self.time_sync = Some((t.host_time_us, now_us));
+                }
+                None
+            }
+            Message::ParamGet(g) => {
+                let result = self.params.get(g.id).ok_or(ParamError::Unknown);
+                self.send(
+                    &Message::ParamReply(ParamReply { id: g.id, result }),
+                    Destination::Node(source),
+                    tx,
+                );
+                None
+            }
+            Message::ParamSet(s) => {
+                let result = if busy && self.params.get(s.id).is_some() {
+                    Err(ParamError::Busy)
+                } else {
+                    self.params.set(s.id, s.value)
+                };
+                self.send(
+                    &Message::ParamReply(ParamReply { id: s.id, result }),
+                    Destination::Node(source),
+                    tx,
+                );
+                result.ok().map(|v| Event::ParamChanged(s.id, v))
+            }
+            // Other boards' traffic that reaches us as broadcast: nothing to do.
+            Message::Heartbeat(_)
+            | Message::SpirobTelemetry(_)
+            | Message::WristDisplacement(_)
+            | Message::WristWrench(_)
+            | Message::GripperTelemetry(_)
+            | Message::FaultReport(_)
+            | Message::CommandAck(_)
+            | Message::ParamReply(_) => None,
+            message => Some(Event::Message {
+                message,
+                source,
+                transfer_id: received.transfer_id,
+            }),
+        }
+    }
+
+    /// The periodic part: heartbeat, host liveness. Returns [`Event::HostLost`] once when the host goes
+    /// silent (it is a fault only after the host was seen once: a board on a bench without a host idles).
+    pub fn tick(&mut self, now_us: u64, state: BoardState, tx: &mut impl CanTx) -> Option<Event> {
+        let boot = *self.boot_us.get_or_insert(now_us);
+        if now_us >= self.next_heartbeat_us {
+            self.next_heartbeat_us = now_us.saturating_add(HEARTBEAT_PERIOD_US);
+            let stats = self.receiver.transfer_stats();
+            self.errors.transfer_errors = self
+                .errors
+                .transfer_errors
+                .max(stats.errors().min(u32::from(u16::MAX)) as u16);
+            let hb = Heartbeat {
+                node: self.config.node.get(),
+                board: self.config.board,
+                state,
+                uptime_ms: (now_us.saturating_sub(boot) / 1000) as u32,
+                protocol_version: cell_protocol::PROTOCOL_VERSION,
+                firmware: crate::FIRMWARE_VERSION,
+                errors: self.errors,
+            };
+            self.send(&Message::Heartbeat(hb), Destination::Broadcast, tx);
+        }
+        let timeout_us = (self.params.f32(PARAM_HOST_TIMEOUT) * 1e6 + 0.5) as u64;
+        if let Some(seen) = self.host_seen_us {
+            if !self.host_lost && now_us.saturating_sub(seen) > timeout_us {
+                self.host_lost = true;
+                return Some(Event::HostLost);
+            }
+        }
+        self.receiver.expire(now_us);
+        None
+    }
+
+    /// Sends a message (counts frames the queue could not take).
+    pub fn send(&mut self, message: &Message, destination: Destination, tx: &mut impl CanTx) {
+        let mut buf: PayloadBuf = [0; cell_protocol::msg::MAX_PAYLOAD_LEN];
+        match self.sender.send(message, destination, &mut buf) {
+            Ok(frames) => {
+                for f in frames {
+                    if tx.transmit(&f).is_err() {
+                        self.tx_dropped = self.tx_dropped.saturating_add(1);
+                    }
+                }
+            }
+            Err(_) => self.tx_dropped = self.tx_dropped.saturating_add(1),
+        }
+    }
+
+    /// Broadcasts a message.
+    pub fn broadcast(&mut self, message: &Message, tx: &mut impl CanTx) {
+        self.send(message, Destination::Broadcast, tx);
+    }
+
+    /// Answers a command.
+    pub fn ack(
+        &mut self,
+        kind: MessageKind,
+        transfer_id: TransferId,
+        to: NodeId,
+        result: Result<(), Rejection>,
+        tx: &mut impl CanTx,
+    ) {
+        let ack = CommandAck {
+            kind: kind as u16,
+            transfer_id: transfer_id.get(),
+            result,
+        };
+        self.send(&Message::CommandAck(ack), Destination::Node(to), tx);
+    }
+
+    /// Reports a fault (broadcast at safety priority) and counts it.
+    pub fn fault(
+        &mut self,
+        code: FaultCode,
+        index: u8,
+        value: i32,
+        state: BoardState,
+        tx: &mut impl CanTx,
+    ) {
+        self.errors.faults = self.errors.faults.saturating_add(1);
+        let r = FaultReport {
+            code,
+            index,
+            value,
+            state,
+        };
+        self.broadcast(&Message::FaultReport(r), tx);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::FrameQueue;
+    use cell_protocol::msg::{EmergencyStop, EstopReason, ParamGet, ParamSet, TimeSync};
+
+    fn core() -> NodeCore {
+        NodeCore::new(NodeConfig {
+            node: NodeId::new(10).unwrap(),
+            host: NodeId::HOST,
+            board: BoardKind::SpirobController,
+        })
+    }
+
+    fn from_host(msg: Message, dest: Destination, tid: &mut Sender) -> std::vec::Vec<CanFrame> {
+        let mut buf = [0u8; cell_protocol::msg::MAX_PAYLOAD_LEN];
+        tid.send(&msg, dest, &mut buf).unwrap().collect()
+    }
+
+    fn decode_all(q: &mut FrameQueue<64>) -> std::vec::Vec<Message> {
+        let mut rx: Receiver<4> = Receiver::new(None, DEFAULT_TRANSFER_TIMEOUT_US);
+        let mut out = std::vec::Vec::new();
+        while let Some(f) = q.pop() {
+            if let Ok(Some(r)) = rx.accept(&f, 0) {
+                out.push(r.message);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn heartbeats_at_10_hz_with_versions() {
+        let mut c = core();
+        let mut q: FrameQueue<64> = FrameQueue::default();
+        for ms in 0..=250u64 {
+            c.tick(ms * 1000, BoardState::Idle, &mut q);
+        }
+        let hbs: std::vec::Vec<_> = decode_all(&mut q)
+            .into_iter()
+            .filter_map(|m| {
+                if let Message::Heartbeat(h) = m {
+                    Some(h)
+                } else {
+                    None
+                }
+            })
+            .collect();
+        assert_eq!(hbs.len(), 3, "at 0, 100, 200 ms");
+        assert_eq!(hbs[2].uptime_ms, 200);
+        assert_eq!(hbs[0].protocol_version, cell_protocol::PROTOCOL_VERSION);
+        assert_eq!(hbs[0].node, 10);
+    }
+
+    #[test]
+    fn params_are_range_checked_and_answered() {
+        let mut c = core();
+        let mut host = Sender::new(NodeId::HOST, Mtu::Classic);
+        let mut q: FrameQueue<64> = FrameQueue::default();
+        let me = Destination::Node(NodeId::new(10).unwrap());
+        let mut events = std::vec::Vec::new();
+        for (msg, busy) in [
+            (
+                Message::ParamSet(ParamSet {
+                    id: 0x0100,
+                    value: ParamValue::F32(0.1),
+                }),
+                false,
+            ),
+            (
+                Message::ParamSet(ParamSet {
+                    id: 0x0100,
+                    value: ParamValue::F32(9.0),
+                }),
+                false,
+            ),
+            (
+                Message::ParamSet(ParamSet {
+                    id: 0x0100,
+                    value: ParamValue::U32(1),
+                }),
+                false,
+            ),
+            (
+                Message::ParamSet(ParamSet {
+                    id: 0x0999,
+                    value: ParamValue::U32(1),
+                }),
+                false,
+            ),
+            (
+                Message::ParamSet(ParamSet {
+                    id: 0x0100,
+                    value: ParamValue::F32(0.2),
+                }),
+                true,
+            ),
+            (Message::ParamGet(ParamGet { id: 0x0100 }), false),
+        ] {
+            for f in from_host(msg, me, &mut host) {
+                events.extend(c.on_frame(&f, 0, busy, &mut q));
+            }
+        }
+        assert_eq!(
+            events,
+            vec![Event::ParamChanged(0x0100, ParamValue::F32(0.1))]
+        );
+        let replies: std::vec::Vec<_> = decode_all(&mut q)
+            .into_iter()
+            .filter_map(|m| {
+                if let Message::ParamReply(r) = m {
+                    Some(r.result)
+                } else {
+                    None
+                }
+            })
+            .collect();
+        assert_eq!(
+            replies,
+            vec![
+                Ok(ParamValue::F32(0.1)),
+                Err(ParamError::OutOfRange),
+                Err(ParamError::WrongType),
+                Err(ParamError::Unknown),
+                Err(ParamError::Busy),
+                Ok(ParamValue::F32(0.1)),
+            ]
+        );
+    }
+
+    #[test]
+    fn host_loss_is_reported_once_after_the_timeout_and_only_after_it_was_seen() {
+        let mut c = core();
+        let mut host = Sender::new(NodeId::HOST, Mtu::Classic);
+        let mut q: FrameQueue<64> = FrameQueue::default();
+        for ms in 0..200u64 {
+            assert_eq!(
+                c.tick(ms * 1000, BoardState::Idle, &mut q),
+                None,
+                "no host yet: no fault"
+            );
+            while q.pop().is_some() {}
+        }
+        let sync = Message::TimeSync(TimeSync { host_time_us: 5 });
+        for f in from_host(sync, Destination::Broadcast, &mut host) {
+            c.on_frame(&f, 200_000, false, &mut q);
+        }
+        assert!(c.host_present());
+        let mut lost_at = std::vec::Vec::new();
+        for ms in 200..400u64 {
+            if c.tick(ms * 1000, BoardState::Idle, &mut q) == Some(Event::HostLost) {
+                lost_at.push(ms);
+            }
+            while q.pop().is_some() {}
+        }
+        assert_eq!(lost_at, vec![251], "50 ms after the last host frame, once");
+        assert_eq!(c.host_time_us(260_000), Some(60_005));
+    }
+
+    #[test]
+    fn estop_and_garbage() {
+        let mut c = core();
+        let mut host = Sender::new(NodeId::HOST, Mtu::Classic);
+        let mut q: FrameQueue<64> = FrameQueue::default();
+        let e = Message::EmergencyStop(EmergencyStop {
+            engaged: true,
+            reason: EstopReason::Operator,
+        });
+        let mut ev = None;
+        for f in from_host(e, Destination::Broadcast, &mut host) {
+            ev = c.on_frame(&f, 0, false, &mut q);
+        }
+        assert_eq!(ev, Some(Event::EmergencyStop(true)));
+        assert!(c.estopped());
+        let junk = CanFrame::new(
+            cell_protocol::frame::CanId::Extended(0x1FFF_FFFF),
+            &[1, 2, 3],
+        )
+        .unwrap();
+        assert_eq!(c.on_frame(&junk, 0, false, &mut q), None);
+    }
+}

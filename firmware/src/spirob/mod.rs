@@ -1,0 +1,663 @@
+//! The SpiRob controller (RoboMaster Development Board Type A, two GM6020 on the motor bus): the grasp
+//! strategy of the SpiRobs paper (Fig. 4B, Fig. 5) switching on the right motor's current, and the
+//! faults that put the board in its safe state.
+//!
+//! Strategy (the paper's stages; left and right are the cable sides, positive current winds a cable in):
+//!
+//! | state | left motor | right motor | leaves when |
+//! |---|---|---|---|
+//! | Packing | current `hold_current` (curls left) | current `pretension_current` | a command |
+//! | Calibrating | as Reaching | as Reaching; the largest filtered current is recorded | right travel = `reach_travel`: threshold set, then Releasing |
+//! | Reaching (stage 1) | current `hold_current` ("keeping the left unchanged") | speed `reach_speed` | contact -> Wrapping (or Retracting in feather mode); travel limit -> Releasing |
+//! | Wrapping (stage 2) | torque mode, ramped to zero at `wrap_ramp` | holds its length | left current reaches 0 -> Grasping |
+//! | Grasping (stage 3) | current 0 | speed `grasp_speed` | filtered right current > `grasp_current` (or travel limit) -> Holding |
+//! | Holding (stage 4) | holds its length | holds its length | Release |
+//! | Releasing, Retracting | current `hold_current` | speed -`reach_speed` | right cable back at its start -> Packing |
+//! | Idle, Fault, EmergencyStop | off | off | command / ClearFault / release |
+//!
+//! Faults (each reported with a `fault_report` and leading to the Fault state, motors off): motor
+//! feedback older than `feedback_timeout`; temperature above `over_temperature`; filtered current above
+//! `over_current` for 20 ms; host silent for `host_timeout` once seen. Emergency stop: motors off at
+//! once, state EmergencyStop until released.
+
+pub mod motor;
+
+use crate::contact::{ContactConfig, ContactDetector};
+use crate::filter::LowPass;
+use crate::io::CanTx;
+use crate::node::{Event, NodeConfig, NodeCore};
+use cell_protocol::frame::{CanFrame, CanId};
+use cell_protocol::gm6020::{
+    Command, CommandMode, CurrentScale, Feedback, MotorId, TORQUE_CONSTANT_NM_PER_A,
+};
+use cell_protocol::id::NodeId;
+use cell_protocol::msg::{
+    BoardKind, BoardState, FaultCode, Message, MessageKind, MotorTelemetry, ParamValue, Rejection,
+    SpirobCommand, SpirobState, SpirobTelemetry,
+};
+use cell_protocol::transfer::TransferId;
+use motor::{LoopGains, Mode, Motor};
+
+/// Control period, s (1 kHz).
+pub const DT_S: f32 = 1e-3;
+/// Telemetry every this many ticks (100 Hz).
+pub const TELEMETRY_DIVIDER: u32 = 10;
+/// Over-current must last this many ticks to be a fault.
+pub const OVER_CURRENT_TICKS: u32 = 20;
+
+/// Parameter ids of the SpiRob controller (protocol `params::SPIROB`).
+#[allow(missing_docs)]
+pub mod param {
+    pub const REACH_SPEED: u16 = 0x0100;
+    pub const GRASP_SPEED: u16 = 0x0101;
+    pub const WRAP_RAMP: u16 = 0x0102;
+    pub const CONTACT_MARGIN: u16 = 0x0103;
+    pub const GRASP_CURRENT: u16 = 0x0104;
+    pub const CONTACT_THRESHOLD: u16 = 0x0105;
+    pub const CONTACT_DEBOUNCE: u16 = 0x0106;
+    pub const CURRENT_FILTER_CUTOFF: u16 = 0x0107;
+    pub const OVER_CURRENT: u16 = 0x0108;
+    pub const OVER_TEMPERATURE: u16 = 0x0109;
+    pub const SPEED_KP: u16 = 0x010A;
+    pub const SPEED_KI: u16 = 0x010B;
+    pub const FEEDBACK_TIMEOUT: u16 = 0x010C;
+    pub const CURRENT_FULL_SCALE: u16 = 0x010D;
+    pub const SPOOL_RADIUS: u16 = 0x010E;
+    pub const CONTACT_FLOOR: u16 = 0x010F;
+    pub const REACH_TRAVEL: u16 = 0x0110;
+    pub const HOLD_CURRENT: u16 = 0x0111;
+    pub const PRETENSION_CURRENT: u16 = 0x0112;
+    pub const POSITION_GAIN: u16 = 0x0113;
+    pub const CABLE_ACCEL: u16 = 0x0114;
+}
+
+/// Which motors, and the board's identity.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SpirobConfig {
+    /// This board's node id.
+    pub node: NodeId,
+    /// The host's node id.
+    pub host: NodeId,
+    /// Left cable motor (GM6020 id, 1..=4 so both share the 0x1FE frame).
+    pub left: MotorId,
+    /// Right cable motor.
+    pub right: MotorId,
+}
+
+/// Settings read from the parameters (refreshed when one changes).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Settings {
+    reach_speed_m_s: f32,
+    grasp_speed_m_s: f32,
+    wrap_ramp_a_s: f32,
+    grasp_current_a: f32,
+    over_current_a: f32,
+    over_temperature_c: f32,
+    feedback_timeout_us: u64,
+    scale: CurrentScale,
+    reach_travel_m: f32,
+    hold_current_a: f32,
+    pretension_current_a: f32,
+    gains: LoopGains,
+    contact: ContactConfig,
+}
+
+impl Settings {
+    fn from(core: &NodeCore) -> Settings {
+        let p = &core.params;
+        let scale = CurrentScale {
+            full_scale_a: p.f32(param::CURRENT_FULL_SCALE),
+        };
+        Settings {
+            reach_speed_m_s: p.f32(param::REACH_SPEED),
+            grasp_speed_m_s: p.f32(param::GRASP_SPEED),
+            wrap_ramp_a_s: p.f32(param::WRAP_RAMP) / TORQUE_CONSTANT_NM_PER_A,
+            grasp_current_a: p.f32(param::GRASP_CURRENT),
+            over_current_a: p.f32(param::OVER_CURRENT),
+            over_temperature_c: p.f32(param::OVER_TEMPERATURE),
+            feedback_timeout_us: u64::from(p.u32(param::FEEDBACK_TIMEOUT)) * 1000,
+            scale,
+            reach_travel_m: p.f32(param::REACH_TRAVEL),
+            hold_current_a: p.f32(param::HOLD_CURRENT),
+            pretension_current_a: p.f32(param::PRETENSION_CURRENT),
+            gains: LoopGains {
+                kp: p.f32(param::SPEED_KP),
+                ki: p.f32(param::SPEED_KI),
+                position_gain: p.f32(param::POSITION_GAIN),
+                current_limit_a: p.f32(param::OVER_CURRENT).min(scale.full_scale_a),
+                spool_radius_m: p.f32(param::SPOOL_RADIUS),
+                accel_m_s2: p.f32(param::CABLE_ACCEL),
+            },
+            contact: ContactConfig {
+                cutoff_hz: p.f32(param::CURRENT_FILTER_CUTOFF),
+                dt_s: DT_S,
+                margin: p.f32(param::CONTACT_MARGIN),
+                floor_a: p.f32(param::CONTACT_FLOOR),
+                debounce: p.u32(param::CONTACT_DEBOUNCE),
+            },
+        }
+    }
+}
+
+/// The controller.
+pub struct SpirobController {
+    core: NodeCore,
+    config: SpirobConfig,
+    settings: Settings,
+    left: Motor,
+    right: Motor,
+    state: SpirobState,
+    feather: bool,
+    /// Run the whole strategy (AutoGrasp) rather than one stage.
+    auto: bool,
+    detector: ContactDetector,
+    contact: bool,
+    /// Right cable length when the present reach started, m.
+    reach_start_m: f32,
+    /// Left current command while wrapping, A.
+    wrap_current_a: f32,
+    grasp_filter: LowPass,
+    over_current_ticks: [u32; 2],
+    ticks: u32,
+    last_tick_us: Option<u64>,
+}
+
+/// Motor bus frames of one tick: the 0x1FE current command (both motors share it).
+pub const MOTOR_FRAMES_PER_TICK: usize = 1;
+
+impl SpirobController {
+    /// A controller after boot: Idle, motors off, not calibrated.
+    pub fn new(config: SpirobConfig) -> SpirobController {
+        let core = NodeCore::new(NodeConfig {
+            node: config.node,
+            host: config.host,
+            board: BoardKind::SpirobController,
+        });
+        let settings = Settings::from(&core);
+        SpirobController {
+            config,
+            settings,
+            left: Motor::new(config.left),
+            right: Motor::new(config.right),
+            state: SpirobState::Idle,
+            feather: false,
+            auto: false,
+            detector: ContactDetector::new(settings.contact),
+            contact: false,
+            reach_start_m: 0.0,
+            wrap_current_a: 0.0,
+            grasp_filter: LowPass::new(settings.contact.cutoff_hz, DT_S),
+            over_current_ticks: [0; 2],
+            ticks: 0,
+            last_tick_us: None,
+            core,
+        }
+    }
+
+    /// The strategy's state.
+    pub fn state(&self) -> SpirobState {
+        self.state
+    }
+
+    /// Contact flag (debounced) of the present reach.
+    pub fn contact(&self) -> bool {
+        self.contact
+    }
+
+    /// The contact threshold in force, A (None: not calibrated).
+    pub fn contact_threshold_a(&self) -> Option<f32> {
+        self.detector.threshold_a()
+    }
+
+    /// The board core (parameters, liveness).
+    pub fn core(&self) -> &NodeCore {
+        &self.core
+    }
+
+    /// Feedback from the motor bus.
+    pub fn on_motor_frame(&mut self, frame: &CanFrame, now_us: u64) {
+        let Ok(fb) = Feedback::decode(frame) else {
+            return;
+        };
+        let scale = self.settings.scale;
+        if fb.motor == self.config.left {
+            self.left.on_feedback(&fb, scale, now_us);
+        } else if fb.motor == self.config.right {
+            self.right.on_feedback(&fb, scale, now_us);
+        }
+    }
+
+    /// A frame from the cell bus.
+    pub fn on_cell_frame(&mut self, frame: &CanFrame, now_us: u64, cell: &mut impl CanTx) {
+        let busy = !matches!(
+            self.state,
+            SpirobState::Idle | SpirobState::Packing | SpirobState::Fault
+        );
+        match self.core.on_frame(frame, now_us, busy, cell) {
+            Some(Event::Message {
+                message: Message::SpirobCommand(cmd),
+                source,
+                transfer_id,
+            }) => self.command(cmd, source, transfer_id, cell),
+            Some(Event::Message {
+                message: Message::ClearFault(_),
+                source,
+                transfer_id,
+            }) => {
+                let result = self.clear_fault(now_us);
+                self.core
+                    .ack(MessageKind::ClearFault, transfer_id, source, result, cell);
+            }
+            Some(Event::ParamChanged(id, value)) => {
+                self.settings = Settings::from(&self.core);
+                self.detector.configure(self.settings.contact);
+                self.grasp_filter = LowPass::new(self.settings.contact.cutoff_hz, DT_S);
+                if id == param::CONTACT_THRESHOLD {
+                    if let ParamValue::F32(t) = value {
+                        self.detector.set_threshold(Some(t));
+                    }
+                }
+            }
+            Some(Event::EmergencyStop(true)) => self.enter(SpirobState::EmergencyStop),
+            Some(Event::EmergencyStop(false)) => {
+                if self.state == SpirobState::EmergencyStop {
+                    self.enter(SpirobState::Idle);
+                }
+            }
+            Some(Event::HostLost) => self.raise(FaultCode::HostHeartbeatLost, 0, 0, cell),
+            _ => {}
+        }
+    }
+
+    fn board_state(&self) -> BoardState {
+        match self.state {
+            SpirobState::Idle | SpirobState::Packing => BoardState::Idle,
+            SpirobState::Fault => BoardState::Fault,
+            SpirobState::EmergencyStop => BoardState::EmergencyStop,
+            _ => BoardState::Active,
+        }
+    }
+
+    fn motors_fresh(&self, now_us: u64) -> bool {
+        let t = self.settings.feedback_timeout_us;
+        [&self.left, &self.right]
+            .iter()
+            .all(|m| m.feedback_age_us(now_us).is_some_and(|age| age <= t))
+    }
+
+    fn clear_fault(&mut self, now_us: u64) -> Result<(), Rejection> {
+        match self.state {
+            SpirobState::Fault => {
+                if !self.motors_fresh(now_us) {
+                    return Err(Rejection::Faulted);
+                }
+                self.over_current_ticks = [0; 2];
+                self.enter(SpirobState::Idle);
+                Ok(())
+            }
+            SpirobState::EmergencyStop => Err(Rejection::Faulted),
+            _ => Ok(()),
+        }
+    }
+
+    fn command(
+        &mut self,
+        cmd: SpirobCommand,
+        source: NodeId,
+        tid: TransferId,
+        cell: &mut impl CanTx,
+    ) {
+        use SpirobState as S;
+        let st = self.state;
+        let faulted = matches!(st, S::Fault | S::EmergencyStop);
+        let result = match cmd {
+            _ if faulted && !matches!(cmd, SpirobCommand::Stop) => Err(Rejection::Faulted),
+            _ if self.left.feedback_age_us(u64::MAX).is_none()
+                && !matches!(cmd, SpirobCommand::Stop) =>
+            {
+                // Never heard from a motor: nothing can move.
+                Err(Rejection::Faulted)
+            }
+            SpirobCommand::Stop => {
+                if !faulted {
+                    self.enter(S::Idle);
+                }
+                Ok(())
+            }
+            SpirobCommand::Pack => self.go(&[S::Idle, S::Packing, S::Holding], S::Packing),
+            SpirobCommand::Calibrate => self.go(&[S::Idle, S::Packing], S::Calibrating),
+            SpirobCommand::Reach | SpirobCommand::AutoGrasp => {
+                if self.detector.threshold_a().is_none() {
+                    Err(Rejection::NotCalibrated)
+                } else {
+                    self.go(&[S::Packing], S::Reaching)
+                }
+            }
+            SpirobCommand::Wrap => {
+                if self.contact {
+                    self.go(&[S::Holding], S::Wrapping)
+                } else {
+                    Err(Rejection::WrongState)
+                }
+            }
+            SpirobCommand::Grasp => self.go(&[S::Holding, S::Wrapping], S::Grasping),
+            SpirobCommand::Hold => self.go(
+                &[S::Reaching, S::Wrapping, S::Grasping, S::Holding],
+                S::Holding,
+            ),
+            SpirobCommand::Release => self.go(
+                &[S::Holding, S::Grasping, S::Wrapping, S::Reaching],
+                S::Releasing,
+            ),
+            SpirobCommand::RetractOnContact(on) => {
+                self.feather = on;
+                Ok(())
+            }
+            SpirobCommand::SetThresholds {
+                contact_margin,
+                grasp_current_a,
+            } => self.set_params(&[
+                (param::CONTACT_MARGIN, ParamValue::F32(contact_margin)),
+                (param::GRASP_CURRENT, ParamValue::F32(grasp_current_a)),
+            ]),
+            SpirobCommand::SetSpeeds {
+                reach_speed_m_s,
+                grasp_speed_m_s,
+                wrap_ramp_nm_s,
+            } => self.set_params(&[
+                (param::REACH_SPEED, ParamValue::F32(reach_speed_m_s)),
+                (param::GRASP_SPEED, ParamValue::F32(grasp_speed_m_s)),
+                (param::WRAP_RAMP, ParamValue::F32(wrap_ramp_nm_s)),
+            ]),
+            _ => Err(Rejection::InvalidArgument),
+        };
+        // Stage commands run one stage and stop in Holding; AutoGrasp runs them all.
+        if result.is_ok() {
+            match cmd {
+                SpirobCommand::AutoGrasp => self.auto = true,
+                SpirobCommand::RetractOnContact(_)
+                | SpirobCommand::SetThresholds { .. }
+                | SpirobCommand::SetSpeeds { .. } => {}
+                _ => self.auto = false,
+            }
+        }
+        self.core
+            .ack(MessageKind::SpirobCommand, tid, source, result, cell);
+    }
+
+    /// Checks every value first, then stores them all (all or nothing).
+    fn set_params(&mut self, values: &[(u16, ParamValue)]) -> Result<(), Rejection> {
+        for (id, v) in values {
+            let spec = cell_protocol::params::find(BoardKind::SpirobController, *id)
+                .ok_or(Rejection::InvalidArgument)?;
+            spec.check(*v).map_err(|_| Rejection::InvalidArgument)?;
+        }
+        for (id, v) in values {
+            self.core
+                .params
+                .set(*id, *v)
+                .map_err(|_| Rejection::InvalidArgument)?;
+        }
+        self.settings = Settings::from(&self.core);
+        self.detector.configure(self.settings.contact);
+        Ok(())
+    }
+
+    fn go(&mut self, from: &[SpirobState], to: SpirobState) -> Result<(), Rejection> {
+        if from.contains(&self.state) {
+            self.enter(to);
+            Ok(())
+        } else {
+            Err(Rejection::WrongState)
+        }
+    }
+
+    fn enter(&mut self, to: SpirobState) {
+        use SpirobState as S;
+        let g = self.settings.gains;
+        let r = g.spool_radius_m;
+        let s = self.settings;
+        match to {
+            S::Idle | S::Fault | S::EmergencyStop => {
+                self.left.set_mode(Mode::Off, &g);
+                self.right.set_mode(Mode::Off, &g);
+                self.auto = false;
+            }
+            S::Packing => {
+                self.left.set_mode(Mode::Current(s.hold_current_a), &g);
+                self.right
+                    .set_mode(Mode::Current(s.pretension_current_a), &g);
+            }
+            S::Calibrating | S::Reaching => {
+                self.reach_start_m = self.right.cable_m(r);
+                self.contact = false;
+                if to == S::Calibrating {
+                    self.detector.start_calibration();
+                } else {
+                    self.detector.reset();
+                }
+                self.left.set_mode(Mode::Current(s.hold_current_a), &g);
+                self.right.set_mode(Mode::Speed(s.reach_speed_m_s), &g);
+            }
+            S::Wrapping => {
+                self.wrap_current_a = self.left.command_a().max(0.0);
+                self.left.set_mode(Mode::Current(self.wrap_current_a), &g);
+                let hold = self.right.cable_m(r);
+                self.right.set_mode(Mode::Hold(hold), &g);
+            }
+            S::Grasping => {
+                self.grasp_filter.reset();
+                self.left.set_mode(Mode::Current(0.0), &g);
+                self.right.set_mode(Mode::Speed(s.grasp_speed_m_s), &g);
+            }
+            S::Holding => {
+                let (l, rr) = (self.left.cable_m(r), self.right.cable_m(r));
+                self.left.set_mode(Mode::Hold(l), &g);
+                self.right.set_mode(Mode::Hold(rr), &g);
+            }
+            S::Releasing | S::Retracting => {
+                self.left.set_mode(Mode::Current(s.hold_current_a), &g);
+                self.right.set_mode(Mode::Speed(-s.reach_speed_m_s), &g);
+            }
+            _ => {}
+        }
+        self.state = to;
+    }
+
+    fn raise(&mut self, code: FaultCode, index: u8, value: i32, cell: &mut impl CanTx) {
+        if self.state == SpirobState::EmergencyStop {
+            return;
+        }
+        self.enter(SpirobState::Fault);
+        self.core.fault(code, index, value, BoardState::Fault, cell);
+    }
+
+    fn check_faults(&mut self, now_us: u64, cell: &mut impl CanTx) {
+        if matches!(self.state, SpirobState::Fault | SpirobState::EmergencyStop) {
+            return;
+        }
+        let s = self.settings;
+        let found = [&self.left, &self.right]
+            .into_iter()
+            .enumerate()
+            .find_map(|(i, m)| {
+                let idx = i as u8;
+                // A motor that never reported is only a fault once we try to move it (see `command`).
+                if let Some(age) = m
+                    .feedback_age_us(now_us)
+                    .filter(|age| *age > s.feedback_timeout_us)
+                {
+                    return Some((
+                        FaultCode::MotorFeedbackLost,
+                        idx,
+                        (age / 1000).min(i32::MAX as u64) as i32,
+                    ));
+                }
+                (f32::from(m.temperature_c()) > s.over_temperature_c).then(|| {
+                    (
+                        FaultCode::OverTemperature,
+                        idx,
+                        i32::from(m.temperature_c()),
+                    )
+                })
+            });
+        if let Some((code, idx, value)) = found {
+            self.raise(code, idx, value, cell);
+            return;
+        }
+        let currents = [self.left.current_a(), self.right.current_a()];
+        for (i, c) in currents.iter().enumerate() {
+            let over = libm::fabsf(*c) > s.over_current_a;
+            if let Some(n) = self.over_current_ticks.get_mut(i) {
+                *n = if over { n.saturating_add(1) } else { 0 };
+                if *n >= OVER_CURRENT_TICKS {
+                    let ma = (*c * 1000.0) as i32;
+                    self.raise(FaultCode::OverCurrent, i as u8, ma, cell);
+                    return;
+                }
+            }
+        }
+    }
+
+    fn strategy(&mut self) {
+        use SpirobState as S;
+        let s = self.settings;
+        let r = s.gains.spool_radius_m;
+        let travel = self.right.cable_m(r) - self.reach_start_m;
+        match self.state {
+            S::Calibrating => {
+                self.detector.calibrate(self.right.current_a());
+                if travel >= s.reach_travel_m {
+                    if let Some(t) = self.detector.finish_calibration() {
+                        let _ = self
+                            .core
+                            .params
+                            .set(param::CONTACT_THRESHOLD, ParamValue::F32(t.min(3.0)));
+                    }
+                    self.enter(S::Releasing);
+                }
+            }
+            S::Reaching => {
+                let sample = self.detector.update(self.right.current_a());
+                if sample.contact {
+                    self.contact = true;
+                    if self.feather {
+                        self.enter(S::Retracting);
+                    } else if self.auto {
+                        self.enter(S::Wrapping);
+                    } else {
+                        self.enter(S::Holding);
+                    }
+                } else if travel >= s.reach_travel_m {
+                    // The whole reach without touching anything.
+                    self.enter(S::Releasing);
+                }
+            }
+            S::Wrapping => {
+                self.wrap_current_a = (self.wrap_current_a - s.wrap_ramp_a_s * DT_S).max(0.0);
+                let g = s.gains;
+                self.left.set_mode(Mode::Current(self.wrap_current_a), &g);
+                if self.wrap_current_a <= 0.0 {
+                    if self.auto {
+                        self.enter(S::Grasping);
+                    } else {
+                        self.enter(S::Holding);
+                    }
+                }
+            }
+            S::Grasping => {
+                let i = self.grasp_filter.update(self.right.current_a());
+                if i > s.grasp_current_a || travel >= s.reach_travel_m * 2.0 {
+                    self.auto = false;
+                    self.enter(S::Holding);
+                }
+            }
+            S::Releasing | S::Retracting => {
+                if self.right.cable_m(r) <= self.reach_start_m {
+                    self.enter(S::Packing);
+                }
+            }
+            _ => {}
+        }
+    }
+
+    /// The 1 kHz control tick: faults, strategy, motor loops, the motor command frame, telemetry and
+    /// heartbeats. Call it every millisecond with the present time.
+    pub fn tick(&mut self, now_us: u64, motor_bus: &mut impl CanTx, cell: &mut impl CanTx) {
+        self.last_tick_us = Some(now_us);
+        if let Some(Event::HostLost) = self.core.tick(now_us, self.board_state(), cell) {
+            self.raise(FaultCode::HostHeartbeatLost, 0, 0, cell);
+        }
+        if self.core.estopped() && self.state != SpirobState::EmergencyStop {
+            self.enter(SpirobState::EmergencyStop);
+        }
+        self.check_faults(now_us, cell);
+        self.strategy();
+        let g = self.settings.gains;
+        let il = self.left.control(&g, DT_S);
+        let ir = self.right.control(&g, DT_S);
+        let mut cmd = Command::new(CommandMode::Current, self.config.left);
+        let _ = cmd.set(self.config.left, i32::from(self.settings.scale.to_raw(il)));
+        let _ = cmd.set(self.config.right, i32::from(self.settings.scale.to_raw(ir)));
+        let _ = motor_bus.transmit(&cmd.encode());
+        self.ticks = self.ticks.wrapping_add(1);
+        let divider = TELEMETRY_DIVIDER.saturating_mul(self.core.params.u32(0x0002).max(1));
+        if self.ticks % divider == 0 {
+            let r = g.spool_radius_m;
+            let tm = |m: &Motor| {
+                MotorTelemetry::from_si(
+                    m.cable_m(r),
+                    f32::from(m.speed_rpm()),
+                    m.current_a(),
+                    f32::from(m.temperature_c()),
+                )
+            };
+            let t = SpirobTelemetry {
+                state: self.state,
+                contact: self.contact,
+                motors: [tm(&self.left), tm(&self.right)],
+                third: None,
+            };
+            self.core.broadcast(&Message::SpirobTelemetry(t), cell);
+        }
+    }
+
+    /// The identifier of the motor command frame (0x1FE for motors 1-4).
+    pub fn motor_command_id(&self) -> CanId {
+        CanId::Standard(Command::new(CommandMode::Current, self.config.left).id())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_setting_comes_from_an_existing_parameter() {
+        let c = SpirobController::new(SpirobConfig {
+            node: NodeId::new(10).unwrap(),
+            host: NodeId::HOST,
+            left: MotorId::ONE,
+            right: MotorId::TWO,
+        });
+        let s = c.settings;
+        for (name, v) in [
+            ("reach_speed", s.reach_speed_m_s),
+            ("grasp_speed", s.grasp_speed_m_s),
+            ("wrap_ramp", s.wrap_ramp_a_s),
+            ("grasp_current", s.grasp_current_a),
+            ("over_current", s.over_current_a),
+            ("reach_travel", s.reach_travel_m),
+            ("hold_current", s.hold_current_a),
+            ("pretension_current", s.pretension_current_a),
+            ("position_gain", s.gains.position_gain),
+            ("spool_radius", s.gains.spool_radius_m),
+            ("cable_accel", s.gains.accel_m_s2),
+        ] {
+            assert!(
+                v > 0.0,
+                "{name} is {v}: its parameter is missing from the table"
+            );
+        }
+    }
+}

@@ -1,0 +1,10 @@
+//! Software boards: the `cell-firmware` logic, unchanged, against the physics of `cell-physics`, with
+//! real frames on a simulated motor bus, and the cell bus through any [`cell_transport::Bus`].
+//!
+//! - [`spirob`]: the SpiRob station: [`spirob::SpirobRig`] is the motors, spools and body seen through
+//!   the GM6020 frames (it is also what a QEMU-run image drives); [`spirob::SpirobSimBoard`] puts the
+//!   firmware's controller in front of it.
+//! - [`runner`]: runs boards in real time on a bus (the demo, python-can tests), or in lockstep.
+
+pub mod runner;
+pub mod spirob;
