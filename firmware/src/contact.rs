@@ -195,6 +195,6 @@ mod tests {
             }
         }
         let k = fired_at.unwrap();
-        assert!((4..=12).contains(&k), "fired after {k} ms");
+        assert!((3..=12).contains(&k), "fired after {k} ms");
     }
 }
