@@ -8,3 +8,7 @@ pub mod io;
 pub mod cpd;
 pub mod model;
 pub mod segment;
+pub mod scene;
+pub mod grasp;
+pub mod accuracy;
+pub mod detect;

@@ -1,0 +1,93 @@
+//! The accuracy figure: mean two-way closest-point distance between the registered model and the
+//! ground-truth belt surface (the tracking error of the deformable-object literature, REFERENCE.md).
+//!
+//! - model -> truth: mean over the model's nodes of the distance to the true surface (a triangle mesh).
+//! - truth -> model: mean over the true surface's 1 cm samples of the distance to the model's surface (the
+//!   triangulated surface grid, rim included).
+//! - two-way: the average of the two.
+//!
+//! Also reported: truth -> nodes, the mean distance from the true samples to the nearest *node*; for a
+//! coarse grid it is dominated by the node spacing (a 10 x 3 grid has cells of 10 x 10 cm), not by the fit.
+
+use nalgebra::Point3;
+use parry3d::math::Vector as PVec;
+use parry3d::query::PointQuery;
+use parry3d::shape::TriMesh;
+
+use crate::model::{grid_triangles, GridModel};
+use crate::scene::BeltSurface;
+
+/// The distances, metres.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct TwoWayDistance {
+    /// Mean node-to-true-surface distance.
+    pub model_to_truth_m: f64,
+    /// Mean true-sample-to-model-surface distance.
+    pub truth_to_model_m: f64,
+    /// (model_to_truth + truth_to_model) / 2.
+    pub two_way_m: f64,
+    /// Mean true-sample-to-nearest-node distance.
+    pub truth_to_nodes_m: f64,
+}
+
+fn mesh(points: &[Point3<f64>], nr: usize, nc: usize) -> Option<TriMesh> {
+    let verts = points.iter().map(|p| PVec::new(p.x as f32, p.y as f32, p.z as f32)).collect();
+    TriMesh::new(verts, grid_triangles(nr, nc)).ok()
+}
+
+fn mean_distance(points: &[Point3<f64>], to: &TriMesh) -> f64 {
+    points
+        .iter()
+        .map(|p| f64::from(to.distance_to_local_point(PVec::new(p.x as f32, p.y as f32, p.z as f32), false)))
+        .sum::<f64>()
+        / points.len().max(1) as f64
+}
+
+/// The two-way distance between the model (nodes and surface grid, as from [`crate::model::surface_grid`])
+/// and the true surface, all in one frame. `None` when a mesh cannot be built (degenerate input).
+pub fn two_way_distance(
+    model: &GridModel,
+    nodes: &[Point3<f64>],
+    surface: &[Point3<f64>],
+    truth: &BeltSurface,
+) -> Option<TwoWayDistance> {
+    let truth_mesh = mesh(&truth.points_world, truth.n_s, truth.n_t)?;
+    let model_mesh = mesh(surface, model.rows + 2, model.cols + 2)?;
+    let model_to_truth_m = mean_distance(nodes, &truth_mesh);
+    let truth_to_model_m = mean_distance(&truth.points_world, &model_mesh);
+    let truth_to_nodes_m = truth
+        .points_world
+        .iter()
+        .map(|t| nodes.iter().map(|n| (t - n).norm()).fold(f64::INFINITY, f64::min))
+        .sum::<f64>()
+        / truth.points_world.len() as f64;
+    Some(TwoWayDistance {
+        model_to_truth_m,
+        truth_to_model_m,
+        two_way_m: 0.5 * (model_to_truth_m + truth_to_model_m),
+        truth_to_nodes_m,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::surface_grid;
+    use crate::scene::BeltPlacement;
+    use approx::assert_relative_eq;
+    use nalgebra::Vector3;
+
+    #[test]
+    fn exact_model_scores_zero_and_a_lift_scores_the_lift() {
+        let model = GridModel::paper_belt(10, 3).unwrap();
+        let truth = BeltPlacement { centre_xy_m: [0.0, 0.0], yaw_rad: 0.0, bend: None }.surface(105, 32);
+        let z0 = Vector3::new(0.0, 0.0, crate::model::BELT_THICKNESS_M);
+        let nodes: Vec<_> = model.rest_points().iter().map(|p| p + z0).collect();
+        let d = two_way_distance(&model, &nodes, &surface_grid(&model, &nodes), &truth).unwrap();
+        assert!(d.two_way_m < 1e-5, "{d:?}");
+        assert!(d.truth_to_nodes_m > 0.02, "a 10 x 3 grid is coarse: {d:?}");
+        let lifted: Vec<_> = nodes.iter().map(|p| p + Vector3::new(0.0, 0.0, 0.02)).collect();
+        let d = two_way_distance(&model, &lifted, &surface_grid(&model, &lifted), &truth).unwrap();
+        assert_relative_eq!(d.two_way_m, 0.02, epsilon = 1e-4);
+    }
+}
