@@ -14,8 +14,10 @@ use parry3d::math::Vector as PVec;
 use parry3d::query::PointQuery;
 use parry3d::shape::TriMesh;
 
+use crate::detect::{DetectError, DetectParams, Detector};
+use crate::grasp::BeltState;
 use crate::model::{grid_triangles, GridModel};
-use crate::scene::BeltSurface;
+use crate::scene::{generate, BeltSurface, Preset, SceneError};
 
 /// The distances, metres.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -31,14 +33,21 @@ pub struct TwoWayDistance {
 }
 
 fn mesh(points: &[Point3<f64>], nr: usize, nc: usize) -> Option<TriMesh> {
-    let verts = points.iter().map(|p| PVec::new(p.x as f32, p.y as f32, p.z as f32)).collect();
+    let verts = points
+        .iter()
+        .map(|p| PVec::new(p.x as f32, p.y as f32, p.z as f32))
+        .collect();
     TriMesh::new(verts, grid_triangles(nr, nc)).ok()
 }
 
 fn mean_distance(points: &[Point3<f64>], to: &TriMesh) -> f64 {
     points
         .iter()
-        .map(|p| f64::from(to.distance_to_local_point(PVec::new(p.x as f32, p.y as f32, p.z as f32), false)))
+        .map(|p| {
+            f64::from(
+                to.distance_to_local_point(PVec::new(p.x as f32, p.y as f32, p.z as f32), false),
+            )
+        })
         .sum::<f64>()
         / points.len().max(1) as f64
 }
@@ -58,7 +67,12 @@ pub fn two_way_distance(
     let truth_to_nodes_m = truth
         .points_world
         .iter()
-        .map(|t| nodes.iter().map(|n| (t - n).norm()).fold(f64::INFINITY, f64::min))
+        .map(|t| {
+            nodes
+                .iter()
+                .map(|n| (t - n).norm())
+                .fold(f64::INFINITY, f64::min)
+        })
         .sum::<f64>()
         / truth.points_world.len() as f64;
     Some(TwoWayDistance {
@@ -67,6 +81,108 @@ pub fn two_way_distance(
         two_way_m: 0.5 * (model_to_truth_m + truth_to_model_m),
         truth_to_nodes_m,
     })
+}
+
+/// Errors of the scene-set evaluation.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum EvalError {
+    /// A scene could not be generated.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// Detection failed on a scene.
+    #[error("scene {scene} seed {seed}: {source}")]
+    Detect {
+        /// The scene.
+        scene: &'static str,
+        /// Its seed.
+        seed: u64,
+        /// What failed.
+        source: DetectError,
+    },
+    /// The model's mesh was degenerate.
+    #[error("scene {scene} seed {seed}: the registered model's mesh is degenerate")]
+    Degenerate {
+        /// The scene.
+        scene: &'static str,
+        /// Its seed.
+        seed: u64,
+    },
+}
+
+/// One scene's score.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SceneScore {
+    /// Preset name.
+    pub scene: &'static str,
+    /// Seed.
+    pub seed: u64,
+    /// Share of the belt hidden by the arm.
+    pub arm_occlusion: f64,
+    /// Belt points after filtering.
+    pub belt_points: usize,
+    /// CPD iterations.
+    pub iterations: usize,
+    /// CPD time, milliseconds.
+    pub cpd_ms: f64,
+    /// Detected state.
+    pub state: BeltState,
+    /// Distances to the ground truth.
+    pub distance: TwoWayDistance,
+}
+
+/// The accuracy scene set of the README: every preset (flat, bent, each also with 30 % of the belt hidden by
+/// the arm) at seeds 0..seeds (pose, lighting and noise vary with the seed).
+pub fn scene_set(seeds: u64) -> Vec<(Preset, u64)> {
+    Preset::ALL
+        .iter()
+        .flat_map(|&p| (0..seeds).map(move |s| (p, s)))
+        .collect()
+}
+
+/// Generates each scene, detects the belt with `params` (a cold start per scene) and scores the result
+/// against the ground truth (camera frame).
+pub fn score_scenes(
+    params: &DetectParams,
+    scenes: &[(Preset, u64)],
+) -> Result<Vec<SceneScore>, EvalError> {
+    let mut detector = Detector::new(params.clone()).map_err(|source| EvalError::Detect {
+        scene: "-",
+        seed: 0,
+        source,
+    })?;
+    scenes
+        .iter()
+        .map(|&(preset, seed)| {
+            let s = generate(&preset.params(seed))?;
+            let scene = preset.name();
+            detector.reset();
+            let d = detector
+                .detect_rgbd(&s.frame)
+                .map_err(|source| EvalError::Detect {
+                    scene,
+                    seed,
+                    source,
+                })?;
+            let distance = two_way_distance(
+                detector.model(),
+                &d.nodes_camera,
+                &d.surface_camera,
+                &s.truth.surface_camera,
+            )
+            .ok_or(EvalError::Degenerate { scene, seed })?;
+            Ok(SceneScore {
+                scene,
+                seed,
+                arm_occlusion: s.truth.arm_occlusion,
+                belt_points: d.belt_points_camera.len(),
+                iterations: d.cpd_iterations,
+                cpd_ms: d.timings.cpd_ms,
+                state: d.analysis.state,
+                distance,
+            })
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -80,13 +196,21 @@ mod tests {
     #[test]
     fn exact_model_scores_zero_and_a_lift_scores_the_lift() {
         let model = GridModel::paper_belt(10, 3).unwrap();
-        let truth = BeltPlacement { centre_xy_m: [0.0, 0.0], yaw_rad: 0.0, bend: None }.surface(105, 32);
+        let truth = BeltPlacement {
+            centre_xy_m: [0.0, 0.0],
+            yaw_rad: 0.0,
+            bend: None,
+        }
+        .surface(105, 32);
         let z0 = Vector3::new(0.0, 0.0, crate::model::BELT_THICKNESS_M);
         let nodes: Vec<_> = model.rest_points().iter().map(|p| p + z0).collect();
         let d = two_way_distance(&model, &nodes, &surface_grid(&model, &nodes), &truth).unwrap();
         assert!(d.two_way_m < 1e-5, "{d:?}");
         assert!(d.truth_to_nodes_m > 0.02, "a 10 x 3 grid is coarse: {d:?}");
-        let lifted: Vec<_> = nodes.iter().map(|p| p + Vector3::new(0.0, 0.0, 0.02)).collect();
+        let lifted: Vec<_> = nodes
+            .iter()
+            .map(|p| p + Vector3::new(0.0, 0.0, 0.02))
+            .collect();
         let d = two_way_distance(&model, &lifted, &surface_grid(&model, &lifted), &truth).unwrap();
         assert_relative_eq!(d.two_way_m, 0.02, epsilon = 1e-4);
     }

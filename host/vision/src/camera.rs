@@ -56,13 +56,23 @@ impl Intrinsics {
     /// The OpenNI default intrinsics of the ASUS Xtion PRO Live at 640 x 480 (the paper's camera, section VI-A):
     /// fx = fy = 570.3 px, principal point at the image centre.
     pub fn xtion_vga() -> Self {
-        Self { width: 640, height: 480, fx: 570.3, fy: 570.3, cx: 319.5, cy: 239.5 }
+        Self {
+            width: 640,
+            height: 480,
+            fx: 570.3,
+            fy: 570.3,
+            cx: 319.5,
+            cy: 239.5,
+        }
     }
 
     /// Checks that the parameters describe a camera.
     pub fn validate(&self) -> Result<(), CameraError> {
         if self.width == 0 || self.height == 0 {
-            return Err(CameraError::BadImageSize { width: self.width, height: self.height });
+            return Err(CameraError::BadImageSize {
+                width: self.width,
+                height: self.height,
+            });
         }
         for (name, value) in [("fx", self.fx), ("fy", self.fy)] {
             if !(value.is_finite() && value > 0.0) {
@@ -80,14 +90,22 @@ impl Intrinsics {
     /// Pinhole deprojection: p_camera = (z (u - cx) / fx, z (v - cy) / fy, z), with z the depth along the
     /// optical axis in metres. Returns the point in the camera frame, metres.
     pub fn deproject(&self, u: f64, v: f64, depth_m: f64) -> Point3<f64> {
-        Point3::new(depth_m * (u - self.cx) / self.fx, depth_m * (v - self.cy) / self.fy, depth_m)
+        Point3::new(
+            depth_m * (u - self.cx) / self.fx,
+            depth_m * (v - self.cy) / self.fy,
+            depth_m,
+        )
     }
 
     /// Pinhole projection (u, v) = (fx x / z + cx, fy y / z + cy) of a camera-frame point (metres).
     /// `None` when the point is not in front of the camera (z <= 0).
     pub fn project(&self, p_camera: &Point3<f64>) -> Option<(f64, f64)> {
-        (p_camera.z > 0.0)
-            .then(|| (self.fx * p_camera.x / p_camera.z + self.cx, self.fy * p_camera.y / p_camera.z + self.cy))
+        (p_camera.z > 0.0).then(|| {
+            (
+                self.fx * p_camera.x / p_camera.z + self.cx,
+                self.fy * p_camera.y / p_camera.z + self.cy,
+            )
+        })
     }
 
     /// Unit direction (camera frame) of the ray through pixel (u, v).
@@ -109,22 +127,31 @@ pub struct Camera {
 /// (orthonormal rotation with determinant +1 within 1e-6, last row 0 0 0 1).
 pub fn isometry_from_row_major(m: &[f64; 16]) -> Result<Isometry3<f64>, CameraError> {
     if let Some(bad) = m.iter().find(|x| !x.is_finite()) {
-        return Err(CameraError::NotRigid { reason: format!("entry {bad} is not finite") });
+        return Err(CameraError::NotRigid {
+            reason: format!("entry {bad} is not finite"),
+        });
     }
     let h = Matrix4::from_row_slice(m);
     let last = h.row(3);
     if (last[0].abs() + last[1].abs() + last[2].abs() + (last[3] - 1.0).abs()) > 1e-9 {
-        return Err(CameraError::NotRigid { reason: format!("last row is {last:?}, expected [0, 0, 0, 1]") });
+        return Err(CameraError::NotRigid {
+            reason: format!("last row is {last:?}, expected [0, 0, 0, 1]"),
+        });
     }
     let r: Matrix3<f64> = h.fixed_view::<3, 3>(0, 0).into_owned();
     let orth_err = (r.transpose() * r - Matrix3::identity()).amax();
     if orth_err > 1e-6 || r.determinant() < 0.0 {
         return Err(CameraError::NotRigid {
-            reason: format!("rotation block is not orthonormal with det +1 (|R^T R - I| = {orth_err:.2e})"),
+            reason: format!(
+                "rotation block is not orthonormal with det +1 (|R^T R - I| = {orth_err:.2e})"
+            ),
         });
     }
     let rotation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
-    Ok(Isometry3::from_parts(Translation3::new(h[(0, 3)], h[(1, 3)], h[(2, 3)]), rotation))
+    Ok(Isometry3::from_parts(
+        Translation3::new(h[(0, 3)], h[(1, 3)], h[(2, 3)]),
+        rotation,
+    ))
 }
 
 /// The 4 x 4 row-major homogeneous matrix of a rigid transform.
@@ -160,8 +187,14 @@ mod tests {
     fn bad_intrinsics_are_named() {
         let mut k = Intrinsics::xtion_vga();
         k.fy = f64::NAN;
-        assert!(matches!(k.validate(), Err(CameraError::BadIntrinsic { name: "fy", .. })));
-        k = Intrinsics { width: 0, ..Intrinsics::xtion_vga() };
+        assert!(matches!(
+            k.validate(),
+            Err(CameraError::BadIntrinsic { name: "fy", .. })
+        ));
+        k = Intrinsics {
+            width: 0,
+            ..Intrinsics::xtion_vga()
+        };
         assert!(k.validate().unwrap_err().to_string().contains("0 x 480"));
     }
 
@@ -175,6 +208,9 @@ mod tests {
         assert!(isometry_from_row_major(&scaled).is_err());
         let mut bad_row = isometry_to_row_major(&iso);
         bad_row[12] = 1.0;
-        assert!(isometry_from_row_major(&bad_row).unwrap_err().to_string().contains("last row"));
+        assert!(isometry_from_row_major(&bad_row)
+            .unwrap_err()
+            .to_string()
+            .contains("last row"));
     }
 }

@@ -13,7 +13,9 @@ use nalgebra::Point3;
 
 use crate::cloud::{voxel_filter, CloudError, PointCloud};
 use crate::cpd::{register, CpdError, CpdParams, Kernel};
-use crate::grasp::{analyse, fit_floor, GraspAnalysis, GraspError, GraspParams, Plane, RansacParams};
+use crate::grasp::{
+    analyse, fit_floor, GraspAnalysis, GraspError, GraspParams, Plane, RansacParams,
+};
 use crate::io::RgbdFrame;
 use crate::model::{surface_grid, GridModel, ModelError};
 use crate::segment::{HsvRange, SegmentError};
@@ -168,14 +170,27 @@ impl Detector {
         params.hsv.validate()?;
         params.cpd.validate()?;
         if !(params.leaf_m.is_finite() && params.leaf_m > 0.0) {
-            return Err(CloudError::BadLeaf { leaf_m: params.leaf_m }.into());
+            return Err(CloudError::BadLeaf {
+                leaf_m: params.leaf_m,
+            }
+            .into());
         }
         if params.floor_stride == 0 {
-            return Err(DetectError::BadParameter { name: "floor_stride", value: 0.0, domain: "1.." });
+            return Err(DetectError::BadParameter {
+                name: "floor_stride",
+                value: 0.0,
+                domain: "1..",
+            });
         }
         let model = GridModel::new(params.rows, params.cols, params.length_m, params.width_m)?;
         let kernel = Kernel::new(&model.rest_points(), params.cpd.beta_m, params.cpd.solver)?;
-        Ok(Self { params, model, kernel, previous: None, tracking: false })
+        Ok(Self {
+            params,
+            model,
+            kernel,
+            previous: None,
+            tracking: false,
+        })
     }
 
     /// The parameters.
@@ -205,12 +220,17 @@ impl Detector {
                 continue;
             }
             let (u, v) = (i % w, i / w);
-            let p = k.deproject(u as f64, v as f64, f64::from(raw) * frame.depth_scale_m);
-            let rgb = [frame.color.rgb[3 * i], frame.color.rgb[3 * i + 1], frame.color.rgb[3 * i + 2]];
+            let deproject =
+                || k.deproject(u as f64, v as f64, f64::from(raw) * frame.depth_scale_m);
+            let rgb = [
+                frame.color.rgb[3 * i],
+                frame.color.rgb[3 * i + 1],
+                frame.color.rgb[3 * i + 2],
+            ];
             if self.params.hsv.contains(rgb) {
-                belt.push(p);
+                belt.push(deproject());
             } else if u % stride == 0 && v % stride == 0 {
-                other.push(p);
+                other.push(deproject());
             }
         }
         self.finish(start, belt, other)
@@ -232,14 +252,25 @@ impl Detector {
         self.finish(start, belt, other)
     }
 
-    fn finish(&mut self, start: Instant, belt: Vec<Point3<f64>>, other: Vec<Point3<f64>>) -> Result<Detection, DetectError> {
-        let mut t = Timings { segment_ms: ms(start), ..Timings::default() };
+    fn finish(
+        &mut self,
+        start: Instant,
+        belt: Vec<Point3<f64>>,
+        other: Vec<Point3<f64>>,
+    ) -> Result<Detection, DetectError> {
+        let mut t = Timings {
+            segment_ms: ms(start),
+            ..Timings::default()
+        };
         let stage = Instant::now();
         let belt = voxel_filter(&belt, self.params.leaf_m)?;
         let other = voxel_filter(&other, 2.0 * self.params.leaf_m)?;
         t.voxel_ms = ms(stage);
         if belt.len() < self.params.min_belt_points {
-            return Err(DetectError::NoBelt { found: belt.len(), needed: self.params.min_belt_points });
+            return Err(DetectError::NoBelt {
+                found: belt.len(),
+                needed: self.params.min_belt_points,
+            });
         }
         let stage = Instant::now();
         let floor = fit_floor(&other, &self.params.ransac, &Point3::origin())?;
@@ -248,18 +279,29 @@ impl Detector {
         let stage = Instant::now();
         let warm = self.tracking && self.previous.is_some();
         let (initial, sigma2_init) = match (&self.previous, self.tracking) {
-            (Some((prev, prev_s2)), true) => (prev.clone(), Some(warm_sigma2(prev, &belt, *prev_s2))),
+            (Some((prev, prev_s2)), true) => {
+                (prev.clone(), Some(warm_sigma2(prev, &belt, *prev_s2)))
+            }
             _ => (self.model.init_pca(&belt)?, None),
         };
         t.init_ms = ms(stage);
         let stage = Instant::now();
-        let cpd_params = CpdParams { sigma2_init_m2: sigma2_init, ..self.params.cpd };
+        let cpd_params = CpdParams {
+            sigma2_init_m2: sigma2_init,
+            ..self.params.cpd
+        };
         let reg = register(&initial, &belt, &self.kernel, &cpd_params)?;
         t.cpd_ms = ms(stage);
 
         let stage = Instant::now();
         let surface = surface_grid(&self.model, &reg.points);
-        let analysis = analyse(&self.model, &reg.points, &surface, &floor, &self.params.grasp);
+        let analysis = analyse(
+            &self.model,
+            &reg.points,
+            &surface,
+            &floor,
+            &self.params.grasp,
+        );
         t.grasp_ms = ms(stage);
         t.total_ms = ms(start);
         self.previous = Some((reg.points.clone(), reg.sigma2_m2));
@@ -284,7 +326,12 @@ impl Detector {
 fn warm_sigma2(model: &[Point3<f64>], belt: &[Point3<f64>], previous_m2: f64) -> f64 {
     let mean_closest: f64 = belt
         .iter()
-        .map(|x| model.iter().map(|y| (x - y).norm_squared()).fold(f64::INFINITY, f64::min))
+        .map(|x| {
+            model
+                .iter()
+                .map(|y| (x - y).norm_squared())
+                .fold(f64::INFINITY, f64::min)
+        })
         .sum::<f64>()
         / belt.len() as f64;
     previous_m2.max(mean_closest / 3.0)

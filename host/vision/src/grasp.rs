@@ -70,13 +70,19 @@ impl Plane {
         let eig = SymmetricEigen::new(scatter);
         let k = eig.eigenvalues.imin();
         let normal: Vector3<f64> = eig.eigenvectors.column(k).into_owned();
-        Some(Plane { normal, offset_m: -normal.dot(&mu) })
+        Some(Plane {
+            normal,
+            offset_m: -normal.dot(&mu),
+        })
     }
 
     /// The same plane with its normal turned towards a viewpoint (the camera).
     pub fn facing(self, viewpoint: &Point3<f64>) -> Plane {
         if self.signed_distance(viewpoint) < 0.0 {
-            Plane { normal: -self.normal, offset_m: -self.offset_m }
+            Plane {
+                normal: -self.normal,
+                offset_m: -self.offset_m,
+            }
         } else {
             self
         }
@@ -98,43 +104,89 @@ pub struct RansacParams {
 
 impl Default for RansacParams {
     fn default() -> Self {
-        Self { iterations: 200, inlier_m: 0.015, min_inlier_share: 0.3, seed: 7 }
+        Self {
+            iterations: 200,
+            inlier_m: 0.015,
+            min_inlier_share: 0.3,
+            seed: 7,
+        }
     }
 }
 
 /// Fits the floor plane by RANSAC (Fischler and Bolles 1981): planes through random point triples, the
 /// one with the most inliers (|n . p + d| < inlier_m) wins, then a least-squares refit on its inliers. The
 /// normal is turned towards `viewpoint` (the camera, above the floor), so heights are positive upwards.
-pub fn fit_floor(points: &[Point3<f64>], params: &RansacParams, viewpoint: &Point3<f64>) -> Result<Plane, GraspError> {
+pub fn fit_floor(
+    points: &[Point3<f64>],
+    params: &RansacParams,
+    viewpoint: &Point3<f64>,
+) -> Result<Plane, GraspError> {
     if !(params.inlier_m.is_finite() && params.inlier_m > 0.0) {
-        return Err(GraspError::BadParameter { name: "inlier_m", value: params.inlier_m, domain: "(0, inf) m" });
+        return Err(GraspError::BadParameter {
+            name: "inlier_m",
+            value: params.inlier_m,
+            domain: "(0, inf) m",
+        });
     }
     if !(params.min_inlier_share > 0.0 && params.min_inlier_share <= 1.0) {
-        return Err(GraspError::BadParameter { name: "min_inlier_share", value: params.min_inlier_share, domain: "(0, 1]" });
+        return Err(GraspError::BadParameter {
+            name: "min_inlier_share",
+            value: params.min_inlier_share,
+            domain: "(0, 1]",
+        });
     }
     const NEEDED: usize = 10;
     if points.len() < NEEDED {
-        return Err(GraspError::TooFewFloorPoints { found: points.len(), needed: NEEDED });
+        return Err(GraspError::TooFewFloorPoints {
+            found: points.len(),
+            needed: NEEDED,
+        });
     }
     let mut rng = rand::rngs::StdRng::seed_from_u64(params.seed);
-    let count = |plane: &Plane| points.iter().filter(|p| plane.signed_distance(p).abs() < params.inlier_m).count();
+    let count = |plane: &Plane| {
+        points
+            .iter()
+            .filter(|p| plane.signed_distance(p).abs() < params.inlier_m)
+            .count()
+    };
     let mut best: Option<(Plane, usize)> = None;
     for _ in 0..params.iterations.max(1) {
         let [a, b, c] = [0; 3].map(|_| points[rng.random_range(0..points.len())]);
-        let Some(normal) = (b - a).cross(&(c - a)).try_normalize(1e-12) else { continue };
-        let plane = Plane { normal, offset_m: -normal.dot(&a.coords) };
+        let Some(normal) = (b - a).cross(&(c - a)).try_normalize(1e-12) else {
+            continue;
+        };
+        let plane = Plane {
+            normal,
+            offset_m: -normal.dot(&a.coords),
+        };
         let n = count(&plane);
         if best.is_none_or(|(_, m)| n > m) {
             best = Some((plane, n));
         }
     }
     let needed = ((params.min_inlier_share * points.len() as f64).ceil() as usize).max(3);
-    let (plane, n) = best.unwrap_or((Plane { normal: Vector3::z(), offset_m: 0.0 }, 0));
+    let (plane, n) = best.unwrap_or((
+        Plane {
+            normal: Vector3::z(),
+            offset_m: 0.0,
+        },
+        0,
+    ));
     if n < needed {
-        return Err(GraspError::NoFloor { needed, best: n, inlier_m: params.inlier_m });
+        return Err(GraspError::NoFloor {
+            needed,
+            best: n,
+            inlier_m: params.inlier_m,
+        });
     }
-    let inliers: Vec<_> = points.iter().copied().filter(|p| plane.signed_distance(p).abs() < params.inlier_m).collect();
-    Ok(Plane::least_squares(&inliers).unwrap_or(plane).facing(viewpoint))
+    let inliers: Vec<_> = points
+        .iter()
+        .copied()
+        .filter(|p| plane.signed_distance(p).abs() < params.inlier_m)
+        .collect();
+    Ok(Plane::least_squares(&inliers)
+        .unwrap_or(plane)
+        .facing(viewpoint))
 }
 
 /// Thresholds and offsets of the grasp analysis (metres).
@@ -154,7 +206,13 @@ pub struct GraspParams {
 
 impl Default for GraspParams {
     fn default() -> Self {
-        Self { grasp_height_m: 0.06, bending_height_m: 0.04, pre_grasp_out_m: 0.10, pre_grasp_up_m: 0.05, max_grasps: 5 }
+        Self {
+            grasp_height_m: 0.06,
+            bending_height_m: 0.04,
+            pre_grasp_out_m: 0.10,
+            pre_grasp_up_m: 0.05,
+            max_grasps: 5,
+        }
     }
 }
 
@@ -208,8 +266,15 @@ pub fn analyse(
 ) -> GraspAnalysis {
     let (nr, nc) = (model.rows + 2, model.cols + 2);
     let node_heights_m: Vec<f64> = nodes.iter().map(|p| floor.signed_distance(p)).collect();
-    let max_height_m = surface.iter().map(|p| floor.signed_distance(p)).fold(f64::NEG_INFINITY, f64::max);
-    let state = if max_height_m > params.bending_height_m { BeltState::Bending } else { BeltState::Flat };
+    let max_height_m = surface
+        .iter()
+        .map(|p| floor.signed_distance(p))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let state = if max_height_m > params.bending_height_m {
+        BeltState::Bending
+    } else {
+        BeltState::Flat
+    };
     let mut grasps = Vec::new();
     for r in 0..nr {
         for c in 0..nc {
@@ -223,14 +288,32 @@ pub fn analyse(
             let ri = r.clamp(1, nr - 2);
             let ci = c.clamp(1, nc - 2);
             let out = surface[i] - surface[ri * nc + ci];
-            let out_floor = (out - floor.normal * out.dot(&floor.normal)).try_normalize(1e-9).unwrap_or(Vector3::zeros());
-            let pre = surface[i] + out_floor * params.pre_grasp_out_m + floor.normal * params.pre_grasp_up_m;
-            grasps.push(Grasp { grasp_m: surface[i], pre_grasp_m: pre, height_m, surface_index: i });
+            let out_floor = (out - floor.normal * out.dot(&floor.normal))
+                .try_normalize(1e-9)
+                .unwrap_or(Vector3::zeros());
+            let pre = surface[i]
+                + out_floor * params.pre_grasp_out_m
+                + floor.normal * params.pre_grasp_up_m;
+            grasps.push(Grasp {
+                grasp_m: surface[i],
+                pre_grasp_m: pre,
+                height_m,
+                surface_index: i,
+            });
         }
     }
     grasps.sort_by(|a, b| b.height_m.total_cmp(&a.height_m));
-    grasps.truncate(if state == BeltState::Bending { params.max_grasps } else { 0 });
-    GraspAnalysis { node_heights_m, max_height_m, state, grasps }
+    grasps.truncate(if state == BeltState::Bending {
+        params.max_grasps
+    } else {
+        0
+    });
+    GraspAnalysis {
+        node_heights_m,
+        max_height_m,
+        state,
+        grasps,
+    }
 }
 
 #[cfg(test)]
@@ -243,19 +326,32 @@ mod tests {
         // A tilted floor 1.5 m below the camera, plus a box of clutter above it.
         let normal = Vector3::new(0.1, -0.95, 0.2).normalize();
         let mut pts = Vec::new();
-        let (e1, e2) = (normal.cross(&Vector3::x()).normalize(), normal.cross(&normal.cross(&Vector3::x())).normalize());
+        let (e1, e2) = (
+            normal.cross(&Vector3::x()).normalize(),
+            normal.cross(&normal.cross(&Vector3::x())).normalize(),
+        );
         for i in 0..30 {
             for j in 0..30 {
-                let q = Point3::from(-1.5 * normal + (i as f64 * 0.05 - 0.75) * e1 + (j as f64 * 0.05 - 0.75) * e2);
+                let q = Point3::from(
+                    -1.5 * normal + (i as f64 * 0.05 - 0.75) * e1 + (j as f64 * 0.05 - 0.75) * e2,
+                );
                 pts.push(q + normal * 0.002 * ((i * j) as f64).sin());
             }
         }
         for k in 0..300 {
-            pts.push(Point3::new((k as f64 * 0.37).sin(), (k as f64 * 0.21).cos(), 1.0 + (k as f64 * 0.13).sin()));
+            pts.push(Point3::new(
+                (k as f64 * 0.37).sin(),
+                (k as f64 * 0.21).cos(),
+                1.0 + (k as f64 * 0.13).sin(),
+            ));
         }
         let plane = fit_floor(&pts, &RansacParams::default(), &Point3::origin()).unwrap();
         assert_relative_eq!(plane.normal, normal, epsilon = 0.01);
-        assert_relative_eq!(plane.signed_distance(&Point3::origin()), 1.5, epsilon = 0.01);
+        assert_relative_eq!(
+            plane.signed_distance(&Point3::origin()),
+            1.5,
+            epsilon = 0.01
+        );
         assert!(fit_floor(&pts[..5], &RansacParams::default(), &Point3::origin()).is_err());
     }
 
@@ -266,19 +362,37 @@ mod tests {
         let nodes: Vec<_> = model
             .rest_points()
             .iter()
-            .map(|p| Point3::new(p.x, p.y, (0.3 * (p.y + 0.155)) * (1.0 - (p.x / 0.3).powi(2)).max(0.0) * 2.0))
+            .map(|p| {
+                Point3::new(
+                    p.x,
+                    p.y,
+                    (0.3 * (p.y + 0.155)) * (1.0 - (p.x / 0.3).powi(2)).max(0.0) * 2.0,
+                )
+            })
             .collect();
         let surface = crate::model::surface_grid(&model, &nodes);
-        let floor = Plane { normal: Vector3::z(), offset_m: 0.0 };
+        let floor = Plane {
+            normal: Vector3::z(),
+            offset_m: 0.0,
+        };
         let a = analyse(&model, &nodes, &surface, &floor, &GraspParams::default());
         assert_eq!(a.state, BeltState::Bending);
         let g = a.grasps[0];
         assert_relative_eq!(g.grasp_m.y, 0.155, epsilon = 1e-9);
         assert!(g.height_m > 0.06);
-        assert!(g.pre_grasp_m.y > g.grasp_m.y + 0.09, "pre-grasp is outside the rim");
+        assert!(
+            g.pre_grasp_m.y > g.grasp_m.y + 0.09,
+            "pre-grasp is outside the rim"
+        );
         assert_relative_eq!(g.pre_grasp_m.z - g.grasp_m.z, 0.05, epsilon = 1e-9);
         let flat: Vec<_> = model.rest_points();
-        let a = analyse(&model, &flat, &crate::model::surface_grid(&model, &flat), &floor, &GraspParams::default());
+        let a = analyse(
+            &model,
+            &flat,
+            &crate::model::surface_grid(&model, &flat),
+            &floor,
+            &GraspParams::default(),
+        );
         assert_eq!((a.state, a.grasps.len()), (BeltState::Flat, 0));
     }
 }

@@ -13,7 +13,9 @@ use std::fs::File;
 use std::io::{BufReader, BufWriter};
 use std::path::{Path, PathBuf};
 
-use crate::camera::{isometry_from_row_major, isometry_to_row_major, Camera, CameraError, Intrinsics};
+use crate::camera::{
+    isometry_from_row_major, isometry_to_row_major, Camera, CameraError, Intrinsics,
+};
 
 /// Errors reading or writing frame files. Each names the file.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -46,7 +48,9 @@ pub enum FrameIoError {
         expected: &'static str,
     },
     /// The image size differs from the one the intrinsics (or the other image) give.
-    #[error("{path}: image is {found_w} x {found_h} but {against} says {expected_w} x {expected_h}")]
+    #[error(
+        "{path}: image is {found_w} x {found_h} but {against} says {expected_w} x {expected_h}"
+    )]
     SizeMismatch {
         /// The file.
         path: PathBuf,
@@ -78,7 +82,10 @@ pub enum FrameIoError {
 }
 
 fn io_err(path: &Path, e: impl std::fmt::Display) -> FrameIoError {
-    FrameIoError::Io { path: path.to_path_buf(), message: e.to_string() }
+    FrameIoError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
 }
 
 /// An 8-bit RGB image, row-major, 3 bytes per pixel.
@@ -95,7 +102,11 @@ pub struct ColorImage {
 impl ColorImage {
     /// A uniform image.
     pub fn filled(width: u32, height: u32, rgb: [u8; 3]) -> Self {
-        Self { width, height, rgb: rgb.repeat(width as usize * height as usize) }
+        Self {
+            width,
+            height,
+            rgb: rgb.repeat(width as usize * height as usize),
+        }
     }
 
     /// The pixel at (u, v).
@@ -139,12 +150,19 @@ pub struct RgbdFrame {
 
 fn read_png(path: &Path) -> Result<(png::OutputInfo, Vec<u8>), FrameIoError> {
     let file = File::open(path).map_err(|e| io_err(path, e))?;
-    let png_err = |e: png::DecodingError| FrameIoError::Png { path: path.to_path_buf(), message: e.to_string() };
-    let mut reader = png::Decoder::new(BufReader::new(file)).read_info().map_err(png_err)?;
-    let size = reader.output_buffer_size().ok_or_else(|| FrameIoError::Png {
+    let png_err = |e: png::DecodingError| FrameIoError::Png {
         path: path.to_path_buf(),
-        message: "image too large".into(),
-    })?;
+        message: e.to_string(),
+    };
+    let mut reader = png::Decoder::new(BufReader::new(file))
+        .read_info()
+        .map_err(png_err)?;
+    let size = reader
+        .output_buffer_size()
+        .ok_or_else(|| FrameIoError::Png {
+            path: path.to_path_buf(),
+            message: "image too large".into(),
+        })?;
     let mut buf = vec![0; size];
     let info = reader.next_frame(&mut buf).map_err(png_err)?;
     buf.truncate(info.buffer_size());
@@ -165,8 +183,18 @@ pub fn read_color_png(path: &Path) -> Result<ColorImage, FrameIoError> {
             })
         }
     };
-    let rgb = if channels == 3 { buf } else { buf.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect() };
-    Ok(ColorImage { width: info.width, height: info.height, rgb })
+    let rgb = if channels == 3 {
+        buf
+    } else {
+        buf.chunks_exact(4)
+            .flat_map(|p| [p[0], p[1], p[2]])
+            .collect()
+    };
+    Ok(ColorImage {
+        width: info.width,
+        height: info.height,
+        rgb,
+    })
 }
 
 /// Reads a 16-bit single-channel PNG of depth in raw units (PNG stores 16-bit samples big-endian).
@@ -175,15 +203,33 @@ pub fn read_depth_png(path: &Path) -> Result<DepthImage, FrameIoError> {
     if info.color_type != png::ColorType::Grayscale || info.bit_depth != png::BitDepth::Sixteen {
         return Err(FrameIoError::PixelFormat {
             path: path.to_path_buf(),
-            found: format!("depth PNG is {:?} at {:?} bits", info.color_type, info.bit_depth),
-            expected: "16-bit grayscale (depth in millimetres); an 8-bit depth image has lost its range",
+            found: format!(
+                "depth PNG is {:?} at {:?} bits",
+                info.color_type, info.bit_depth
+            ),
+            expected:
+                "16-bit grayscale (depth in millimetres); an 8-bit depth image has lost its range",
         });
     }
-    let depth = buf.chunks_exact(2).map(|b| u16::from_be_bytes([b[0], b[1]])).collect();
-    Ok(DepthImage { width: info.width, height: info.height, depth })
+    let depth = buf
+        .chunks_exact(2)
+        .map(|b| u16::from_be_bytes([b[0], b[1]]))
+        .collect();
+    Ok(DepthImage {
+        width: info.width,
+        height: info.height,
+        depth,
+    })
 }
 
-fn write_png(path: &Path, width: u32, height: u32, ct: png::ColorType, bd: png::BitDepth, data: &[u8]) -> Result<(), FrameIoError> {
+fn write_png(
+    path: &Path,
+    width: u32,
+    height: u32,
+    ct: png::ColorType,
+    bd: png::BitDepth,
+    data: &[u8],
+) -> Result<(), FrameIoError> {
     let file = File::create(path).map_err(|e| io_err(path, e))?;
     let mut enc = png::Encoder::new(BufWriter::new(file), width, height);
     enc.set_color(ct);
@@ -195,13 +241,27 @@ fn write_png(path: &Path, width: u32, height: u32, ct: png::ColorType, bd: png::
 
 /// Writes an 8-bit RGB PNG.
 pub fn write_color_png(path: &Path, image: &ColorImage) -> Result<(), FrameIoError> {
-    write_png(path, image.width, image.height, png::ColorType::Rgb, png::BitDepth::Eight, &image.rgb)
+    write_png(
+        path,
+        image.width,
+        image.height,
+        png::ColorType::Rgb,
+        png::BitDepth::Eight,
+        &image.rgb,
+    )
 }
 
 /// Writes a 16-bit grayscale PNG of raw depth.
 pub fn write_depth_png(path: &Path, image: &DepthImage) -> Result<(), FrameIoError> {
     let bytes: Vec<u8> = image.depth.iter().flat_map(|d| d.to_be_bytes()).collect();
-    write_png(path, image.width, image.height, png::ColorType::Grayscale, png::BitDepth::Sixteen, &bytes)
+    write_png(
+        path,
+        image.width,
+        image.height,
+        png::ColorType::Grayscale,
+        png::BitDepth::Sixteen,
+        &bytes,
+    )
 }
 
 #[derive(serde::Deserialize, serde::Serialize)]
@@ -224,12 +284,17 @@ struct CameraJson {
 /// Parses the intrinsics JSON text (see the module doc); `path` names the source in errors.
 /// Returns the camera and the depth scale in metres per raw unit (default 0.001).
 pub fn parse_intrinsics_json(text: &str, path: &Path) -> Result<(Camera, f64), FrameIoError> {
-    let bad = |message: String| FrameIoError::Intrinsics { path: path.to_path_buf(), message };
+    let bad = |message: String| FrameIoError::Intrinsics {
+        path: path.to_path_buf(),
+        message,
+    };
     let json: CameraJson = serde_json::from_str(text).map_err(|e| bad(e.to_string()))?;
     json.intrinsics.validate().map_err(|e| bad(e.to_string()))?;
     let depth_scale_m = json.depth_scale_m.unwrap_or(0.001);
     if !(depth_scale_m.is_finite() && depth_scale_m > 0.0) {
-        return Err(bad(format!("depth_scale_m = {depth_scale_m} is invalid (must be finite and > 0)")));
+        return Err(bad(format!(
+            "depth_scale_m = {depth_scale_m} is invalid (must be finite and > 0)"
+        )));
     }
     let pose_world_camera = match json.camera_pose_world {
         None => None,
@@ -239,7 +304,13 @@ pub fn parse_intrinsics_json(text: &str, path: &Path) -> Result<(Camera, f64), F
     .map(|m| isometry_from_row_major(&m))
     .transpose()
     .map_err(|e: CameraError| bad(e.to_string()))?;
-    Ok((Camera { intrinsics: json.intrinsics, pose_world_camera }, depth_scale_m))
+    Ok((
+        Camera {
+            intrinsics: json.intrinsics,
+            pose_world_camera,
+        },
+        depth_scale_m,
+    ))
 }
 
 /// Reads the intrinsics JSON file.
@@ -249,13 +320,19 @@ pub fn read_intrinsics_json(path: &Path) -> Result<(Camera, f64), FrameIoError> 
 }
 
 /// Writes the intrinsics JSON (with the pose when the camera has one).
-pub fn write_intrinsics_json(path: &Path, camera: &Camera, depth_scale_m: f64) -> Result<(), FrameIoError> {
+pub fn write_intrinsics_json(
+    path: &Path,
+    camera: &Camera,
+    depth_scale_m: f64,
+) -> Result<(), FrameIoError> {
     let json = CameraJson {
         intrinsics: camera.intrinsics,
         depth_scale_m: Some(depth_scale_m),
         camera_pose_world: camera.pose_world_camera.map(|p| {
             let m = isometry_to_row_major(&p);
-            PoseJson::Rows(std::array::from_fn(|r| std::array::from_fn(|c| m[4 * r + c])))
+            PoseJson::Rows(std::array::from_fn(|r| {
+                std::array::from_fn(|c| m[4 * r + c])
+            }))
         }),
     };
     let text = serde_json::to_string_pretty(&json).map_err(|e| io_err(path, e))?;
@@ -263,12 +340,19 @@ pub fn write_intrinsics_json(path: &Path, camera: &Camera, depth_scale_m: f64) -
 }
 
 /// Reads a colour PNG, a depth PNG and the intrinsics JSON, and checks that their sizes agree.
-pub fn read_rgbd_frame(color: &Path, depth: &Path, intrinsics: &Path) -> Result<RgbdFrame, FrameIoError> {
+pub fn read_rgbd_frame(
+    color: &Path,
+    depth: &Path,
+    intrinsics: &Path,
+) -> Result<RgbdFrame, FrameIoError> {
     let (camera, depth_scale_m) = read_intrinsics_json(intrinsics)?;
     let color_image = read_color_png(color)?;
     let depth_image = read_depth_png(depth)?;
     let k = camera.intrinsics;
-    for (path, w, h) in [(color, color_image.width, color_image.height), (depth, depth_image.width, depth_image.height)] {
+    for (path, w, h) in [
+        (color, color_image.width, color_image.height),
+        (depth, depth_image.width, depth_image.height),
+    ] {
         if (w, h) != (k.width, k.height) {
             return Err(FrameIoError::SizeMismatch {
                 path: path.to_path_buf(),
@@ -281,15 +365,26 @@ pub fn read_rgbd_frame(color: &Path, depth: &Path, intrinsics: &Path) -> Result<
         }
     }
     if depth_image.depth.iter().all(|&d| d == 0) {
-        return Err(FrameIoError::EmptyDepth { path: depth.to_path_buf() });
+        return Err(FrameIoError::EmptyDepth {
+            path: depth.to_path_buf(),
+        });
     }
-    Ok(RgbdFrame { color: color_image, depth: depth_image, depth_scale_m, camera })
+    Ok(RgbdFrame {
+        color: color_image,
+        depth: depth_image,
+        depth_scale_m,
+        camera,
+    })
 }
 
 /// Writes a frame as `color.png`, `depth.png` and `intrinsics.json` in `dir`; returns the three paths.
 pub fn write_rgbd_frame(dir: &Path, frame: &RgbdFrame) -> Result<[PathBuf; 3], FrameIoError> {
     std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
-    let paths = [dir.join("color.png"), dir.join("depth.png"), dir.join("intrinsics.json")];
+    let paths = [
+        dir.join("color.png"),
+        dir.join("depth.png"),
+        dir.join("intrinsics.json"),
+    ];
     write_color_png(&paths[0], &frame.color)?;
     write_depth_png(&paths[1], &frame.depth)?;
     write_intrinsics_json(&paths[2], &frame.camera, frame.depth_scale_m)?;
@@ -302,18 +397,38 @@ mod tests {
     use nalgebra::{Isometry3, Vector3};
 
     fn tmp(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("belt-vision-io-{}-{name}", std::process::id()));
+        let dir =
+            std::env::temp_dir().join(format!("belt-vision-io-{}-{name}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         dir
     }
 
     fn small_frame() -> RgbdFrame {
-        let intrinsics = Intrinsics { width: 8, height: 6, fx: 10.0, fy: 10.0, cx: 3.5, cy: 2.5 };
+        let intrinsics = Intrinsics {
+            width: 8,
+            height: 6,
+            fx: 10.0,
+            fy: 10.0,
+            cx: 3.5,
+            cy: 2.5,
+        };
         let mut color = ColorImage::filled(8, 6, [10, 20, 30]);
         color.put(2, 3, [255, 36, 0]);
-        let depth = DepthImage { width: 8, height: 6, depth: (0..48).map(|i| 1000 + 7 * i as u16).collect() };
+        let depth = DepthImage {
+            width: 8,
+            height: 6,
+            depth: (0..48).map(|i| 1000 + 7 * i as u16).collect(),
+        };
         let pose = Isometry3::new(Vector3::new(0.0, 0.0, 1.5), Vector3::new(-2.0, 0.0, 0.0));
-        RgbdFrame { color, depth, depth_scale_m: 0.001, camera: Camera { intrinsics, pose_world_camera: Some(pose) } }
+        RgbdFrame {
+            color,
+            depth,
+            depth_scale_m: 0.001,
+            camera: Camera {
+                intrinsics,
+                pose_world_camera: Some(pose),
+            },
+        }
     }
 
     #[test]
@@ -324,7 +439,10 @@ mod tests {
         let back = read_rgbd_frame(&c, &d, &k).unwrap();
         assert_eq!(back.color, frame.color);
         assert_eq!(back.depth, frame.depth);
-        let (p0, p1) = (frame.camera.pose_world_camera.unwrap(), back.camera.pose_world_camera.unwrap());
+        let (p0, p1) = (
+            frame.camera.pose_world_camera.unwrap(),
+            back.camera.pose_world_camera.unwrap(),
+        );
         approx::assert_relative_eq!(p0.to_homogeneous(), p1.to_homogeneous(), epsilon = 1e-12);
     }
 
@@ -348,7 +466,15 @@ mod tests {
         let frame = small_frame();
         let [c, d, _] = write_rgbd_frame(&dir, &frame).unwrap();
         let k = dir.join("k640.json");
-        write_intrinsics_json(&k, &Camera { intrinsics: Intrinsics::xtion_vga(), pose_world_camera: None }, 0.001).unwrap();
+        write_intrinsics_json(
+            &k,
+            &Camera {
+                intrinsics: Intrinsics::xtion_vga(),
+                pose_world_camera: None,
+            },
+            0.001,
+        )
+        .unwrap();
         let msg = read_rgbd_frame(&c, &d, &k).unwrap_err().to_string();
         assert!(msg.contains("8 x 6") && msg.contains("640 x 480"), "{msg}");
 
@@ -366,13 +492,19 @@ mod tests {
     #[test]
     fn intrinsics_json_errors_name_the_key() {
         let p = Path::new("k.json");
-        let msg = parse_intrinsics_json(r#"{"width":640,"height":480,"fx":570,"fy":570,"cx":319.5}"#, p)
-            .unwrap_err()
-            .to_string();
+        let msg = parse_intrinsics_json(
+            r#"{"width":640,"height":480,"fx":570,"fy":570,"cx":319.5}"#,
+            p,
+        )
+        .unwrap_err()
+        .to_string();
         assert!(msg.contains("k.json") && msg.contains("cy"), "{msg}");
-        let msg = parse_intrinsics_json(r#"{"width":640,"height":480,"fx":-1,"fy":570,"cx":1,"cy":1}"#, p)
-            .unwrap_err()
-            .to_string();
+        let msg = parse_intrinsics_json(
+            r#"{"width":640,"height":480,"fx":-1,"fy":570,"cx":1,"cy":1}"#,
+            p,
+        )
+        .unwrap_err()
+        .to_string();
         assert!(msg.contains("fx"), "{msg}");
         let msg = parse_intrinsics_json(
             r#"{"width":640,"height":480,"fx":5,"fy":5,"cx":1,"cy":1,"camera_pose_world":[2,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]}"#,
@@ -381,8 +513,11 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(msg.contains("rigid"), "{msg}");
-        let (cam, scale) =
-            parse_intrinsics_json(r#"{"width":4,"height":3,"fx":5,"fy":5,"cx":1,"cy":1,"depth_scale_m":0.0001}"#, p).unwrap();
+        let (cam, scale) = parse_intrinsics_json(
+            r#"{"width":4,"height":3,"fx":5,"fy":5,"cx":1,"cy":1,"depth_scale_m":0.0001}"#,
+            p,
+        )
+        .unwrap();
         assert_eq!(scale, 0.0001);
         assert!(cam.pose_world_camera.is_none());
     }

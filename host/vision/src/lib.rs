@@ -2,13 +2,15 @@
 #![doc = include_str!("../README.md")]
 #![deny(missing_docs)]
 
+pub mod accuracy;
 pub mod camera;
 pub mod cloud;
-pub mod io;
 pub mod cpd;
-pub mod model;
-pub mod segment;
-pub mod scene;
-pub mod grasp;
-pub mod accuracy;
 pub mod detect;
+pub mod grasp;
+pub mod io;
+pub mod model;
+pub mod output;
+pub mod overlay;
+pub mod scene;
+pub mod segment;

@@ -71,7 +71,12 @@ impl GridModel {
                 return Err(ModelError::BadSize { name, value });
             }
         }
-        Ok(Self { rows, cols, length_m, width_m })
+        Ok(Self {
+            rows,
+            cols,
+            length_m,
+            width_m,
+        })
     }
 
     /// A grid model of the paper's belt (104 x 31 cm).
@@ -96,7 +101,10 @@ impl GridModel {
 
     /// Material coordinates (s, t) of every node, metres, as points (s, t, 0) of the flat rest shape.
     pub fn rest_points(&self) -> Vec<Point3<f64>> {
-        let (ds, dt) = (self.length_m / self.rows as f64, self.width_m / self.cols as f64);
+        let (ds, dt) = (
+            self.length_m / self.rows as f64,
+            self.width_m / self.cols as f64,
+        );
         let mut out = Vec::with_capacity(self.len());
         for r in 0..self.rows {
             for c in 0..self.cols {
@@ -118,7 +126,10 @@ impl GridModel {
     pub fn init_pca(&self, cloud: &[Point3<f64>]) -> Result<Vec<Point3<f64>>, ModelError> {
         const NEEDED: usize = 3;
         if cloud.len() < NEEDED {
-            return Err(ModelError::TooFewPoints { found: cloud.len(), needed: NEEDED });
+            return Err(ModelError::TooFewPoints {
+                found: cloud.len(),
+                needed: NEEDED,
+            });
         }
         let n = cloud.len() as f64;
         let mean = cloud.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / n;
@@ -138,15 +149,21 @@ impl GridModel {
             e2 = -e2;
         }
         let extent = |e: &Vector3<f64>| {
-            let (lo, hi) = cloud.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-                let s = (p.coords - mean).dot(e);
-                (lo.min(s), hi.max(s))
-            });
+            let (lo, hi) = cloud
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                    let s = (p.coords - mean).dot(e);
+                    (lo.min(s), hi.max(s))
+                });
             hi - lo
         };
         let a = (extent(&e1) / self.length_m).clamp(0.5, 1.0);
         let b = (extent(&e2) / self.width_m).clamp(0.5, 1.0);
-        Ok(self.rest_points().iter().map(|q| Point3::from(mean + a * q.x * e1 + b * q.y * e2)).collect())
+        Ok(self
+            .rest_points()
+            .iter()
+            .map(|q| Point3::from(mean + a * q.x * e1 + b * q.y * e2))
+            .collect())
     }
 
     /// Triangles of the node grid (two per cell), indices into the node array.
@@ -220,7 +237,11 @@ mod tests {
         let s = surface_grid(&m, &m.rest_points());
         assert_eq!(s.len(), 17 * 6);
         assert_relative_eq!(s[0], Point3::new(-0.52, -0.155, 0.0), epsilon = 1e-12);
-        assert_relative_eq!(s[17 * 6 - 1], Point3::new(0.52, 0.155, 0.0), epsilon = 1e-12);
+        assert_relative_eq!(
+            s[17 * 6 - 1],
+            Point3::new(0.52, 0.155, 0.0),
+            epsilon = 1e-12
+        );
         assert_eq!(grid_triangles(17, 6).len(), 2 * 16 * 5);
     }
 
@@ -243,8 +264,14 @@ mod tests {
             assert_relative_eq!(r.norm(), q.coords.norm(), epsilon = 0.01);
             assert!(r.z.abs() < 1e-9);
         }
-        assert!(matches!(m.init_pca(&cloud[..2]), Err(ModelError::TooFewPoints { found: 2, .. })));
+        assert!(matches!(
+            m.init_pca(&cloud[..2]),
+            Err(ModelError::TooFewPoints { found: 2, .. })
+        ));
         assert!(GridModel::paper_belt(1, 3).is_err());
-        assert!(GridModel::new(3, 3, f64::NAN, 0.3).unwrap_err().to_string().contains("length"));
+        assert!(GridModel::new(3, 3, f64::NAN, 0.3)
+            .unwrap_err()
+            .to_string()
+            .contains("length"));
     }
 }

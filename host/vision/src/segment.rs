@@ -73,7 +73,12 @@ impl HsvRange {
     /// Measured on the synthetic scenes' lighting set (gain 0.35..1.5, warm and cool white) and checked in
     /// the tests below; orange (hue 30 deg and up) and the grey floor fall outside.
     pub fn scarlet() -> Self {
-        Self { hue_min_deg: 340.0, hue_max_deg: 25.0, saturation_min: 0.45, value_min: 0.12 }
+        Self {
+            hue_min_deg: 340.0,
+            hue_max_deg: 25.0,
+            saturation_min: 0.45,
+            value_min: 0.12,
+        }
     }
 
     /// Checks that every bound is finite and in its domain.
@@ -86,7 +91,11 @@ impl HsvRange {
         ];
         for (name, value, lo, hi, domain) in checks {
             if !(value.is_finite() && (lo..=hi).contains(&value)) {
-                return Err(SegmentError::BadBound { name, value, domain });
+                return Err(SegmentError::BadBound {
+                    name,
+                    value,
+                    domain,
+                });
             }
         }
         Ok(())
@@ -101,10 +110,18 @@ impl HsvRange {
         }
     }
 
-    /// Whether a colour is in the box.
+    /// Whether a colour is in the box. Value and saturation are tested first in integers (V = max / 255,
+    /// S >= s_min <=> max - min >= s_min max), so grey and dark pixels skip the hue computation.
     pub fn contains(&self, rgb: [u8; 3]) -> bool {
+        let max = f64::from(rgb[0].max(rgb[1]).max(rgb[2]));
+        let min = f64::from(rgb[0].min(rgb[1]).min(rgb[2]));
+        if max < self.value_min * 255.0 || max - min < self.saturation_min * max {
+            return false;
+        }
         let hsv = rgb_to_hsv(rgb);
-        hsv.saturation >= self.saturation_min && hsv.value >= self.value_min && self.contains_hue(hsv.hue_deg)
+        hsv.saturation >= self.saturation_min
+            && hsv.value >= self.value_min
+            && self.contains_hue(hsv.hue_deg)
     }
 }
 
@@ -132,7 +149,11 @@ mod tests {
         let r = HsvRange::scarlet();
         assert!(r.contains_hue(350.0) && r.contains_hue(0.0) && r.contains_hue(10.0));
         assert!(!r.contains_hue(180.0) && !r.contains_hue(30.0) && !r.contains_hue(330.0));
-        let plain = HsvRange { hue_min_deg: 100.0, hue_max_deg: 140.0, ..r };
+        let plain = HsvRange {
+            hue_min_deg: 100.0,
+            hue_max_deg: 140.0,
+            ..r
+        };
         assert!(plain.contains_hue(120.0) && !plain.contains_hue(10.0));
     }
 
@@ -140,20 +161,43 @@ mod tests {
     fn scarlet_under_lighting_changes_and_not_the_rest() {
         let r = HsvRange::scarlet();
         // Scarlet through dim, bright (clipped), warm and cool light, and a magenta-leaning red across 0 deg.
-        for rgb in [[255, 36, 0], [90, 14, 2], [40, 6, 3], [255, 80, 30], [200, 30, 40], [230, 20, 60]] {
+        for rgb in [
+            [255, 36, 0],
+            [90, 14, 2],
+            [40, 6, 3],
+            [255, 80, 30],
+            [200, 30, 40],
+            [230, 20, 60],
+        ] {
             assert!(r.contains(rgb), "{rgb:?} {:?}", rgb_to_hsv(rgb));
         }
         // Grey floor, orange, steel, skin-like, dark shadow.
-        for rgb in [[140, 140, 140], [255, 140, 0], [90, 95, 105], [225, 180, 150], [20, 3, 1]] {
+        for rgb in [
+            [140, 140, 140],
+            [255, 140, 0],
+            [90, 95, 105],
+            [225, 180, 150],
+            [20, 3, 1],
+        ] {
             assert!(!r.contains(rgb), "{rgb:?} {:?}", rgb_to_hsv(rgb));
         }
     }
 
     #[test]
     fn bad_bounds_are_named() {
-        let r = HsvRange { saturation_min: 1.5, ..HsvRange::scarlet() };
-        assert!(r.validate().unwrap_err().to_string().contains("saturation_min"));
-        let r = HsvRange { hue_min_deg: f64::NAN, ..HsvRange::scarlet() };
+        let r = HsvRange {
+            saturation_min: 1.5,
+            ..HsvRange::scarlet()
+        };
+        assert!(r
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("saturation_min"));
+        let r = HsvRange {
+            hue_min_deg: f64::NAN,
+            ..HsvRange::scarlet()
+        };
         assert!(r.validate().is_err());
     }
 

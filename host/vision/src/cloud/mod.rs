@@ -65,11 +65,17 @@ pub enum CloudError {
 }
 
 pub(crate) fn format_err(path: &Path, message: impl Into<String>) -> CloudError {
-    CloudError::Format { path: path.to_path_buf(), message: message.into() }
+    CloudError::Format {
+        path: path.to_path_buf(),
+        message: message.into(),
+    }
 }
 
 pub(crate) fn io_err(path: &Path, e: impl std::fmt::Display) -> CloudError {
-    CloudError::Io { path: path.to_path_buf(), message: e.to_string() }
+    CloudError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
 }
 
 /// Reads a PLY or PCD cloud, by extension.
@@ -77,7 +83,9 @@ pub fn read_cloud(path: &Path) -> Result<PointCloud, CloudError> {
     match extension(path).as_deref() {
         Some("ply") => read_ply(path).map(|(cloud, _)| cloud),
         Some("pcd") => read_pcd(path),
-        _ => Err(CloudError::UnknownExtension { path: path.to_path_buf() }),
+        _ => Err(CloudError::UnknownExtension {
+            path: path.to_path_buf(),
+        }),
     }
 }
 
@@ -86,12 +94,15 @@ pub fn write_cloud(path: &Path, cloud: &PointCloud) -> Result<(), CloudError> {
     match extension(path).as_deref() {
         Some("ply") => write_ply(path, cloud, &[]),
         Some("pcd") => write_pcd(path, cloud),
-        _ => Err(CloudError::UnknownExtension { path: path.to_path_buf() }),
+        _ => Err(CloudError::UnknownExtension {
+            path: path.to_path_buf(),
+        }),
     }
 }
 
 fn extension(path: &Path) -> Option<String> {
-    path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase())
+    path.extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
 }
 
 #[cfg(test)]
@@ -103,11 +114,26 @@ pub(crate) mod test_support {
         let points_m = (0..n)
             .map(|i| {
                 let t = i as f64;
-                Point3::new((0.37 * t).sin(), 0.01 * t - 0.3, 1.0 + 0.25 * (0.11 * t).cos())
+                Point3::new(
+                    (0.37 * t).sin(),
+                    0.01 * t - 0.3,
+                    1.0 + 0.25 * (0.11 * t).cos(),
+                )
             })
             .collect();
-        let colors = (0..n).map(|i| [(i * 7 % 256) as u8, (i * 13 % 256) as u8, 255 - (i % 256) as u8]).collect();
-        PointCloud { points_m, colors: Some(colors) }
+        let colors = (0..n)
+            .map(|i| {
+                [
+                    (i * 7 % 256) as u8,
+                    (i * 13 % 256) as u8,
+                    255 - (i % 256) as u8,
+                ]
+            })
+            .collect();
+        PointCloud {
+            points_m,
+            colors: Some(colors),
+        }
     }
 
     pub fn tmp(name: &str) -> PathBuf {

@@ -11,7 +11,8 @@ use std::path::Path;
 use nalgebra::Point3;
 use ply_rs::parser::Parser;
 use ply_rs::ply::{
-    Addable, DefaultElement, ElementDef, Encoding, Ply, Property, PropertyDef, PropertyType, ScalarType,
+    Addable, DefaultElement, ElementDef, Encoding, Ply, Property, PropertyDef, PropertyType,
+    ScalarType,
 };
 use ply_rs::writer::Writer;
 
@@ -50,25 +51,39 @@ pub fn read_ply(path: &Path) -> Result<(PointCloud, Vec<[u32; 3]>), CloudError> 
     let ply = Parser::<DefaultElement>::new()
         .read_ply(&mut BufReader::new(file))
         .map_err(|e| format_err(path, format!("not a readable PLY ({e})")))?;
-    let vertices = ply.payload.get("vertex").ok_or_else(|| format_err(path, "no `vertex` element"))?;
+    let vertices = ply
+        .payload
+        .get("vertex")
+        .ok_or_else(|| format_err(path, "no `vertex` element"))?;
     let vertex_def = &ply.header.elements["vertex"];
     for axis in ["x", "y", "z"] {
         if !vertex_def.properties.contains_key(axis) {
-            return Err(format_err(path, format!("vertex element has no `{axis}` property")));
+            return Err(format_err(
+                path,
+                format!("vertex element has no `{axis}` property"),
+            ));
         }
     }
-    let has_color = ["red", "green", "blue"].iter().all(|c| vertex_def.properties.contains_key(*c));
+    let has_color = ["red", "green", "blue"]
+        .iter()
+        .all(|c| vertex_def.properties.contains_key(*c));
     let mut points_m = Vec::with_capacity(vertices.len());
     let mut colors = Vec::with_capacity(if has_color { vertices.len() } else { 0 });
     for (i, v) in vertices.iter().enumerate() {
         let get = |name: &str| {
-            v.get(name)
-                .and_then(scalar)
-                .ok_or_else(|| format_err(path, format!("vertex {i}: `{name}` missing or not a number")))
+            v.get(name).and_then(scalar).ok_or_else(|| {
+                format_err(
+                    path,
+                    format!("vertex {i}: `{name}` missing or not a number"),
+                )
+            })
         };
         let p = Point3::new(get("x")?, get("y")?, get("z")?);
         if !p.coords.iter().all(|c| c.is_finite()) {
-            return Err(format_err(path, format!("vertex {i} has a non-finite coordinate")));
+            return Err(format_err(
+                path,
+                format!("vertex {i} has a non-finite coordinate"),
+            ));
         }
         points_m.push(p);
         if has_color {
@@ -77,7 +92,10 @@ pub fn read_ply(path: &Path) -> Result<(PointCloud, Vec<[u32; 3]>), CloudError> 
                 if (0.0..=255.0).contains(&x) {
                     Ok(x as u8)
                 } else {
-                    Err(format_err(path, format!("vertex {i}: `{name}` = {x} is outside 0..=255")))
+                    Err(format_err(
+                        path,
+                        format!("vertex {i}: `{name}` = {x} is outside 0..=255"),
+                    ))
                 }
             };
             colors.push([c("red")?, c("green")?, c("blue")?]);
@@ -90,32 +108,56 @@ pub fn read_ply(path: &Path) -> Result<(PointCloud, Vec<[u32; 3]>), CloudError> 
                 .get("vertex_indices")
                 .or_else(|| f.get("vertex_index"))
                 .and_then(index_list)
-                .ok_or_else(|| format_err(path, format!("face {i} has no integer `vertex_indices` list")))?;
+                .ok_or_else(|| {
+                    format_err(
+                        path,
+                        format!("face {i} has no integer `vertex_indices` list"),
+                    )
+                })?;
             let ok = idx.len() == 3 && idx.iter().all(|&k| k >= 0 && (k as usize) < points_m.len());
             if !ok {
                 return Err(format_err(
                     path,
-                    format!("face {i} is {idx:?}: expected 3 indices below the vertex count {}", points_m.len()),
+                    format!(
+                        "face {i} is {idx:?}: expected 3 indices below the vertex count {}",
+                        points_m.len()
+                    ),
                 ));
             }
             faces.push([idx[0] as u32, idx[1] as u32, idx[2] as u32]);
         }
     }
-    Ok((PointCloud { points_m, colors: has_color.then_some(colors) }, faces))
+    Ok((
+        PointCloud {
+            points_m,
+            colors: has_color.then_some(colors),
+        },
+        faces,
+    ))
 }
 
 /// Writes an ASCII PLY: vertices (with colours when the cloud has them) and the given triangles.
-pub fn write_ply(path: &Path, cloud: &PointCloud, triangles: &[[u32; 3]]) -> Result<(), CloudError> {
+pub fn write_ply(
+    path: &Path,
+    cloud: &PointCloud,
+    triangles: &[[u32; 3]],
+) -> Result<(), CloudError> {
     let mut ply = Ply::<DefaultElement>::new();
     ply.header.encoding = Encoding::Ascii;
     ply.header.comments.push("belt-vision: metres".into());
     let mut vertex_def = ElementDef::new("vertex".into());
     for axis in ["x", "y", "z"] {
-        vertex_def.properties.add(PropertyDef::new(axis.into(), PropertyType::Scalar(ScalarType::Double)));
+        vertex_def.properties.add(PropertyDef::new(
+            axis.into(),
+            PropertyType::Scalar(ScalarType::Double),
+        ));
     }
     if cloud.colors.is_some() {
         for c in ["red", "green", "blue"] {
-            vertex_def.properties.add(PropertyDef::new(c.into(), PropertyType::Scalar(ScalarType::UChar)));
+            vertex_def.properties.add(PropertyDef::new(
+                c.into(),
+                PropertyType::Scalar(ScalarType::UChar),
+            ));
         }
     }
     ply.header.elements.add(vertex_def);
@@ -140,9 +182,10 @@ pub fn write_ply(path: &Path, cloud: &PointCloud, triangles: &[[u32; 3]]) -> Res
     ply.payload.insert("vertex".into(), vertices);
     if !triangles.is_empty() {
         let mut face_def = ElementDef::new("face".into());
-        face_def
-            .properties
-            .add(PropertyDef::new("vertex_indices".into(), PropertyType::List(ScalarType::UChar, ScalarType::UInt)));
+        face_def.properties.add(PropertyDef::new(
+            "vertex_indices".into(),
+            PropertyType::List(ScalarType::UChar, ScalarType::UInt),
+        ));
         ply.header.elements.add(face_def);
         let faces = triangles
             .iter()
@@ -155,7 +198,9 @@ pub fn write_ply(path: &Path, cloud: &PointCloud, triangles: &[[u32; 3]]) -> Res
         ply.payload.insert("face".into(), faces);
     }
     let file = File::create(path).map_err(|e| io_err(path, e))?;
-    Writer::new().write_ply(&mut BufWriter::new(file), &mut ply).map_err(|e| io_err(path, e))?;
+    Writer::new()
+        .write_ply(&mut BufWriter::new(file), &mut ply)
+        .map_err(|e| io_err(path, e))?;
     Ok(())
 }
 
@@ -200,9 +245,16 @@ mod tests {
             .unwrap();
         let msg = read_ply(&path).unwrap_err().to_string();
         assert!(msg.contains("bad.ply") && msg.contains("`z`"), "{msg}");
-        std::fs::write(&path, "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nend_header\n1 2 3\n").unwrap();
+        std::fs::write(
+            &path,
+            "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nend_header\n1 2 3\n",
+        )
+        .unwrap();
         assert!(matches!(read_ply(&path), Err(CloudError::Format { .. })));
         std::fs::write(&path, "not a ply").unwrap();
-        assert!(read_ply(&path).unwrap_err().to_string().contains("not a readable PLY"));
+        assert!(read_ply(&path)
+            .unwrap_err()
+            .to_string()
+            .contains("not a readable PLY"));
     }
 }

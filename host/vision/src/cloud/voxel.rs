@@ -6,16 +6,31 @@ use nalgebra::{Point3, Vector3};
 
 use super::CloudError;
 
+/// Per voxel: sum of positions, sum of colours, point count.
+type Cell = (Vector3<f64>, [u32; 3], u32);
+/// Voxel centroids and their mean colours.
+type Filtered = (Vec<Point3<f64>>, Vec<[u8; 3]>);
+
 fn voxel_key(p: &Point3<f64>, leaf_m: f64) -> (i64, i64, i64) {
-    ((p.x / leaf_m).floor() as i64, (p.y / leaf_m).floor() as i64, (p.z / leaf_m).floor() as i64)
+    (
+        (p.x / leaf_m).floor() as i64,
+        (p.y / leaf_m).floor() as i64,
+        (p.z / leaf_m).floor() as i64,
+    )
 }
 
 fn check(points: &[Point3<f64>], leaf_m: f64) -> Result<(), CloudError> {
     if !(leaf_m.is_finite() && leaf_m > 0.0) {
         return Err(CloudError::BadLeaf { leaf_m });
     }
-    match points.iter().position(|p| !p.coords.iter().all(|c| c.is_finite())) {
-        Some(index) => Err(CloudError::NonFinite { index, point: points[index].coords.into() }),
+    match points
+        .iter()
+        .position(|p| !p.coords.iter().all(|c| c.is_finite()))
+    {
+        Some(index) => Err(CloudError::NonFinite {
+            index,
+            point: points[index].coords.into(),
+        }),
         None => Ok(()),
     }
 }
@@ -34,15 +49,17 @@ pub fn voxel_filter_colored(
     points: &[Point3<f64>],
     colors: &[[u8; 3]],
     leaf_m: f64,
-) -> Result<(Vec<Point3<f64>>, Vec<[u8; 3]>), CloudError> {
+) -> Result<Filtered, CloudError> {
     check(points, leaf_m)?;
-    let mut cells: HashMap<(i64, i64, i64), (Vector3<f64>, [u32; 3], u32)> = HashMap::with_capacity(points.len() / 8);
+    let mut cells: HashMap<(i64, i64, i64), Cell> = HashMap::with_capacity(points.len() / 8);
     for (i, p) in points.iter().enumerate() {
         let c = colors.get(i).copied().unwrap_or([0; 3]);
-        let cell = cells.entry(voxel_key(p, leaf_m)).or_insert((Vector3::zeros(), [0; 3], 0));
+        let cell = cells
+            .entry(voxel_key(p, leaf_m))
+            .or_insert((Vector3::zeros(), [0; 3], 0));
         cell.0 += p.coords;
-        for k in 0..3 {
-            cell.1[k] += u32::from(c[k]);
+        for (sum, channel) in cell.1.iter_mut().zip(c) {
+            *sum += u32::from(channel);
         }
         cell.2 += 1;
     }
@@ -81,8 +98,14 @@ mod tests {
     #[test]
     fn bad_leaf_and_nan_are_refused() {
         let pts = [Point3::new(0.0, f64::NAN, 0.0)];
-        assert_eq!(voxel_filter(&pts, 0.0), Err(CloudError::BadLeaf { leaf_m: 0.0 }));
-        assert!(matches!(voxel_filter(&pts, 0.01), Err(CloudError::NonFinite { index: 0, .. })));
+        assert_eq!(
+            voxel_filter(&pts, 0.0),
+            Err(CloudError::BadLeaf { leaf_m: 0.0 })
+        );
+        assert!(matches!(
+            voxel_filter(&pts, 0.01),
+            Err(CloudError::NonFinite { index: 0, .. })
+        ));
     }
 
     proptest! {

@@ -35,14 +35,20 @@ impl Kernel {
     /// (by the symmetric eigen-decomposition) for [`Solver::LowRank`].
     pub fn new(rest_points: &[Point3<f64>], beta_m: f64, solver: Solver) -> Result<Self, CpdError> {
         if !(beta_m.is_finite() && beta_m > 0.0) {
-            return Err(CpdError::BadParameter { name: "beta_m", value: beta_m, domain: "(0, inf) m" });
+            return Err(CpdError::BadParameter {
+                name: "beta_m",
+                value: beta_m,
+                domain: "(0, inf) m",
+            });
         }
         let m = rest_points.len();
         if m == 0 {
             return Err(CpdError::EmptyModel);
         }
         let two_beta2 = 2.0 * beta_m * beta_m;
-        let g = DMatrix::from_fn(m, m, |i, j| (-(rest_points[i] - rest_points[j]).norm_squared() / two_beta2).exp());
+        let g = DMatrix::from_fn(m, m, |i, j| {
+            (-(rest_points[i] - rest_points[j]).norm_squared() / two_beta2).exp()
+        });
         let low_rank = match solver {
             Solver::Dense => None,
             Solver::LowRank { rank } => {
@@ -57,11 +63,17 @@ impl Kernel {
                 let mut order: Vec<usize> = (0..m).collect();
                 order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
                 let q = DMatrix::from_fn(m, rank, |i, k| eig.eigenvectors[(i, order[k])]);
-                let lambda = DVector::from_fn(rank, |k, _| eig.eigenvalues[order[k]].max(f64::MIN_POSITIVE));
+                let lambda = DVector::from_fn(rank, |k, _| {
+                    eig.eigenvalues[order[k]].max(f64::MIN_POSITIVE)
+                });
                 Some((q, lambda))
             }
         };
-        Ok(Self { g, low_rank, beta_m })
+        Ok(Self {
+            g,
+            low_rank,
+            beta_m,
+        })
     }
 
     /// Number of model points M.

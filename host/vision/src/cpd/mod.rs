@@ -84,13 +84,13 @@ pub struct CpdParams {
 
 impl Default for CpdParams {
     /// Defaults tuned on the synthetic belt scenes (see the crate README): w = 0.1, beta = 0.25 m,
-    /// lambda = 2, tolerance 1e-4, at most 150 iterations, dense solver.
+    /// lambda = 2, tolerance 1e-3, at most 150 iterations, dense solver.
     fn default() -> Self {
         Self {
             outlier_weight: 0.1,
             beta_m: 0.25,
             lambda: 2.0,
-            tolerance: 1e-4,
+            tolerance: 1e-3,
             max_iterations: 150,
             sigma2_init_m2: None,
             solver: Solver::Dense,
@@ -101,7 +101,13 @@ impl Default for CpdParams {
 impl CpdParams {
     /// Checks every parameter against its domain.
     pub fn validate(&self) -> Result<(), CpdError> {
-        let bad = |name, value, domain| Err(CpdError::BadParameter { name, value, domain });
+        let bad = |name, value, domain| {
+            Err(CpdError::BadParameter {
+                name,
+                value,
+                domain,
+            })
+        };
         if !(0.0..1.0).contains(&self.outlier_weight) {
             return bad("outlier_weight", self.outlier_weight, "[0, 1)");
         }
@@ -141,8 +147,9 @@ pub struct CpdResult {
 
 /// Smallest s2 the iteration keeps (m^2): (0.1 mm)^2, below any sensor's noise.
 const SIGMA2_FLOOR_M2: f64 = 1e-8;
-/// E-step terms with (|x - t|^2 - min_k |x - t_k|^2) / 2 s2 above this are dropped: exp(-40) = 4e-18.
-const EXP_CUTOFF: f64 = 40.0;
+/// E-step terms with (|x - t|^2 - min_k |x - t_k|^2) / 2 s2 above this are dropped: exp(-20) = 2e-9 of
+/// the largest term, which moves no posterior by more than M 2e-9 (2.5e-7 for M = 120).
+const EXP_CUTOFF: f64 = 20.0;
 /// P1 below this is treated as a node that owns no data.
 const P1_FLOOR: f64 = 1e-12;
 
@@ -155,13 +162,24 @@ struct Posterior {
 }
 
 /// E-step (see the module doc), computed point by point in data order. Each data point's terms are
-/// scaled by exp(d2_min / 2 s2) so that none underflows; terms more than `EXP_CUTOFF` below the largest
+/// scaled by exp(d2_min / 2 s2) so that none underflows; terms below exp(-`EXP_CUTOFF`) of the largest
 /// are skipped.
-fn e_step(x: &[Vector3<f64>], t: &[Vector3<f64>], sigma2: f64, w: f64, scratch: &mut [f64]) -> Posterior {
+fn e_step(
+    x: &[Vector3<f64>],
+    t: &[Vector3<f64>],
+    sigma2: f64,
+    w: f64,
+    scratch: &mut [f64],
+) -> Posterior {
     let (m, n) = (t.len(), x.len());
     let c = (2.0 * std::f64::consts::PI * sigma2).powf(1.5) * w / (1.0 - w) * m as f64 / n as f64;
     let inv_2s2 = 1.0 / (2.0 * sigma2);
-    let mut post = Posterior { p1: vec![0.0; m], pt1: vec![0.0; n], px: vec![Vector3::zeros(); m], np: 0.0 };
+    let mut post = Posterior {
+        p1: vec![0.0; m],
+        pt1: vec![0.0; n],
+        px: vec![Vector3::zeros(); m],
+        np: 0.0,
+    };
     for (ni, xn) in x.iter().enumerate() {
         let mut d2_min = f64::INFINITY;
         for (s, tm) in scratch.iter_mut().zip(t) {
@@ -227,8 +245,8 @@ fn m_step(
         Some((q, lambda)) => {
             let k = q.ncols();
             let mut r = DMatrix::zeros(m, 3);
-            for i in 0..m {
-                let ri = post.px[i] - post.p1[i] * y[i];
+            for (i, yi) in y.iter().enumerate() {
+                let ri = post.px[i] - post.p1[i] * yi;
                 r.row_mut(i).copy_from(&ri.transpose());
             }
             // dq = diag(P1) Q.
@@ -269,10 +287,16 @@ pub fn register(
         return Err(CpdError::EmptyModel);
     }
     if initial.len() != kernel.len() {
-        return Err(CpdError::SizeMismatch { model: initial.len(), kernel: kernel.len() });
+        return Err(CpdError::SizeMismatch {
+            model: initial.len(),
+            kernel: kernel.len(),
+        });
     }
     for (set, pts) in [("data", data), ("model", initial)] {
-        if let Some(index) = pts.iter().position(|p| !p.coords.iter().all(|c| c.is_finite())) {
+        if let Some(index) = pts
+            .iter()
+            .position(|p| !p.coords.iter().all(|c| c.is_finite()))
+        {
             return Err(CpdError::NonFinite { set, index });
         }
     }
@@ -310,9 +334,16 @@ pub fn register(
         }
         let sum_xx: f64 = post.pt1.iter().zip(&x_norm2).map(|(p, x2)| p * x2).sum();
         let sum_xt: f64 = post.px.iter().zip(&t).map(|(px, ti)| px.dot(ti)).sum();
-        let sum_tt: f64 = post.p1.iter().zip(&t).map(|(p, ti)| p * ti.norm_squared()).sum();
+        let sum_tt: f64 = post
+            .p1
+            .iter()
+            .zip(&t)
+            .map(|(p, ti)| p * ti.norm_squared())
+            .sum();
         let old = sigma2;
-        sigma2 = ((sum_xx - 2.0 * sum_xt + sum_tt) / (post.np * 3.0)).abs().max(SIGMA2_FLOOR_M2);
+        sigma2 = ((sum_xx - 2.0 * sum_xt + sum_tt) / (post.np * 3.0))
+            .abs()
+            .max(SIGMA2_FLOOR_M2);
         if ((old - sigma2) / old).abs() < params.tolerance || sigma2 <= SIGMA2_FLOOR_M2 {
             converged = true;
             break;

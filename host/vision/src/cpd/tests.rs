@@ -28,22 +28,42 @@ fn dense_surface(amp_m: f64, keep: impl Fn(f64, f64) -> bool) -> Vec<Point3<f64>
 }
 
 fn placed(model: &GridModel) -> Vec<Point3<f64>> {
-    model.rest_points().iter().map(|p| p + Vector3::new(0.0, 0.0, 1.5)).collect()
+    model
+        .rest_points()
+        .iter()
+        .map(|p| p + Vector3::new(0.0, 0.0, 1.5))
+        .collect()
 }
 
 fn nearest(p: &Point3<f64>, set: &[Point3<f64>]) -> f64 {
-    set.iter().map(|q| (p - q).norm()).fold(f64::INFINITY, f64::min)
+    set.iter()
+        .map(|q| (p - q).norm())
+        .fold(f64::INFINITY, f64::min)
 }
 
 #[test]
 fn recovers_a_known_deformation_of_its_own_nodes() {
     let model = GridModel::paper_belt(15, 4).unwrap();
     let y = placed(&model);
-    let x: Vec<_> = model.rest_points().iter().map(|p| deform(p, 0.12) + Vector3::new(0.0, 0.0, 1.5)).collect();
-    let params = CpdParams { outlier_weight: 0.0, tolerance: 1e-8, max_iterations: 500, ..CpdParams::default() };
+    let x: Vec<_> = model
+        .rest_points()
+        .iter()
+        .map(|p| deform(p, 0.12) + Vector3::new(0.0, 0.0, 1.5))
+        .collect();
+    let params = CpdParams {
+        outlier_weight: 0.0,
+        tolerance: 1e-8,
+        max_iterations: 500,
+        ..CpdParams::default()
+    };
     let kernel = Kernel::new(&model.rest_points(), params.beta_m, Solver::Dense).unwrap();
     let out = register(&y, &x, &kernel, &params).unwrap();
-    let worst = out.points.iter().zip(&x).map(|(t, x)| (t - x).norm()).fold(0.0, f64::max);
+    let worst = out
+        .points
+        .iter()
+        .zip(&x)
+        .map(|(t, x)| (t - x).norm())
+        .fold(0.0, f64::max);
     assert!(worst < 0.005, "worst node error {worst} m");
     assert!(out.converged);
 }
@@ -54,7 +74,12 @@ fn rigid_shift_is_recovered() {
     let y = placed(&model);
     let shift = Vector3::new(0.05, -0.03, 0.04);
     let x: Vec<_> = y.iter().map(|p| p + shift).collect();
-    let params = CpdParams { outlier_weight: 0.0, tolerance: 1e-9, max_iterations: 500, ..CpdParams::default() };
+    let params = CpdParams {
+        outlier_weight: 0.0,
+        tolerance: 1e-9,
+        max_iterations: 500,
+        ..CpdParams::default()
+    };
     let kernel = Kernel::new(&model.rest_points(), params.beta_m, Solver::Dense).unwrap();
     let out = register(&y, &x, &kernel, &params).unwrap();
     for (t, x) in out.points.iter().zip(&x) {
@@ -63,6 +88,7 @@ fn rigid_shift_is_recovered() {
 }
 
 #[test]
+/// Tolerance 1e-7: the E-step drops terms below exp(-20) of the largest (at most M 2e-9 relative).
 fn e_step_matches_the_full_posterior_matrix() {
     let model = GridModel::paper_belt(6, 3).unwrap();
     let t: Vec<_> = model.rest_points().iter().map(|p| p.coords).collect();
@@ -73,23 +99,27 @@ fn e_step_matches_the_full_posterior_matrix() {
     let (s2, w) = (0.004, 0.2);
     let mut scratch = vec![0.0; t.len()];
     let post = e_step(&x, &t, s2, w, &mut scratch);
-    let c = (2.0 * std::f64::consts::PI * s2).powf(1.5) * w / (1.0 - w) * t.len() as f64 / x.len() as f64;
+    let c = (2.0 * std::f64::consts::PI * s2).powf(1.5) * w / (1.0 - w) * t.len() as f64
+        / x.len() as f64;
     let mut p1 = vec![0.0; t.len()];
     let mut np = 0.0;
     for (n, xn) in x.iter().enumerate() {
-        let k: Vec<f64> = t.iter().map(|tm| (-(xn - tm).norm_squared() / (2.0 * s2)).exp()).collect();
+        let k: Vec<f64> = t
+            .iter()
+            .map(|tm| (-(xn - tm).norm_squared() / (2.0 * s2)).exp())
+            .collect();
         let den: f64 = k.iter().sum::<f64>() + c;
         let row: f64 = k.iter().map(|v| v / den).sum();
-        assert_relative_eq!(post.pt1[n], row, max_relative = 1e-10);
+        assert_relative_eq!(post.pt1[n], row, max_relative = 1e-7);
         for (m, v) in k.iter().enumerate() {
             p1[m] += v / den;
         }
         np += row;
     }
     for (a, b) in post.p1.iter().zip(&p1) {
-        assert_relative_eq!(a, b, max_relative = 1e-10);
+        assert_relative_eq!(a, b, max_relative = 1e-7);
     }
-    assert_relative_eq!(post.np, np, max_relative = 1e-10);
+    assert_relative_eq!(post.np, np, max_relative = 1e-7);
 }
 
 /// The dense M-step's symmetric form and the low-rank Woodbury form with every eigenpair both solve
@@ -98,7 +128,10 @@ fn e_step_matches_the_full_posterior_matrix() {
 fn m_step_forms_solve_the_papers_system() {
     let model = GridModel::paper_belt(8, 3).unwrap();
     let y: Vec<_> = model.rest_points().iter().map(|p| p.coords).collect();
-    let x: Vec<_> = dense_surface(0.1, |s, _| s > -0.3).iter().map(|p| p.coords - Vector3::new(0.0, 0.0, 1.5)).collect();
+    let x: Vec<_> = dense_surface(0.1, |s, _| s > -0.3)
+        .iter()
+        .map(|p| p.coords - Vector3::new(0.0, 0.0, 1.5))
+        .collect();
     let mut scratch = vec![0.0; y.len()];
     let post = e_step(&x, &y, 0.003, 0.1, &mut scratch);
     let ls2 = 2.0 * 0.003;
@@ -126,22 +159,43 @@ fn sigma2_update_is_the_weighted_mean_square_residual() {
     // sum_mn P_mn |x_n - t_m|^2 / (N_P D).
     let model = GridModel::paper_belt(5, 2).unwrap();
     let t: Vec<_> = model.rest_points().iter().map(|p| p.coords).collect();
-    let x: Vec<_> = dense_surface(0.08, |_, t| t > 0.0).iter().map(|p| p.coords - Vector3::new(0.0, 0.0, 1.5)).collect();
+    let x: Vec<_> = dense_surface(0.08, |_, t| t > 0.0)
+        .iter()
+        .map(|p| p.coords - Vector3::new(0.0, 0.0, 1.5))
+        .collect();
     let s2 = 0.01;
     let mut scratch = vec![0.0; t.len()];
     let post = e_step(&x, &t, s2, 0.1, &mut scratch);
-    let sum_xx: f64 = post.pt1.iter().zip(&x).map(|(p, xn)| p * xn.norm_squared()).sum();
+    let sum_xx: f64 = post
+        .pt1
+        .iter()
+        .zip(&x)
+        .map(|(p, xn)| p * xn.norm_squared())
+        .sum();
     let sum_xt: f64 = post.px.iter().zip(&t).map(|(px, tm)| px.dot(tm)).sum();
-    let sum_tt: f64 = post.p1.iter().zip(&t).map(|(p, tm)| p * tm.norm_squared()).sum();
+    let sum_tt: f64 = post
+        .p1
+        .iter()
+        .zip(&t)
+        .map(|(p, tm)| p * tm.norm_squared())
+        .sum();
     let closed = (sum_xx - 2.0 * sum_xt + sum_tt) / (post.np * 3.0);
-    let c = (2.0 * std::f64::consts::PI * s2).powf(1.5) * 0.1 / 0.9 * t.len() as f64 / x.len() as f64;
+    let c =
+        (2.0 * std::f64::consts::PI * s2).powf(1.5) * 0.1 / 0.9 * t.len() as f64 / x.len() as f64;
     let mut brute = 0.0;
     for xn in &x {
-        let k: Vec<f64> = t.iter().map(|tm| (-(xn - tm).norm_squared() / (2.0 * s2)).exp()).collect();
+        let k: Vec<f64> = t
+            .iter()
+            .map(|tm| (-(xn - tm).norm_squared() / (2.0 * s2)).exp())
+            .collect();
         let den: f64 = k.iter().sum::<f64>() + c;
-        brute += t.iter().zip(&k).map(|(tm, kv)| kv / den * (xn - tm).norm_squared()).sum::<f64>();
+        brute += t
+            .iter()
+            .zip(&k)
+            .map(|(tm, kv)| kv / den * (xn - tm).norm_squared())
+            .sum::<f64>();
     }
-    assert_relative_eq!(closed, brute / (post.np * 3.0), max_relative = 1e-9);
+    assert_relative_eq!(closed, brute / (post.np * 3.0), max_relative = 1e-7);
 }
 
 fn surface_error(points: &[Point3<f64>], truth: &[Point3<f64>]) -> f64 {
@@ -158,13 +212,23 @@ fn robust_to_outliers() {
     let n_out = data.len() / 5;
     for k in 0..n_out {
         let f = |a: f64| (k as f64 * a).fract();
-        data.push(Point3::new(1.6 * f(0.618) - 0.8, 0.8 * f(0.414) - 0.4, 1.5 + 0.6 * f(0.732) - 0.3));
+        data.push(Point3::new(
+            1.6 * f(0.618) - 0.8,
+            0.8 * f(0.414) - 0.4,
+            1.5 + 0.6 * f(0.732) - 0.3,
+        ));
     }
     let kernel = Kernel::new(&model.rest_points(), 0.25, Solver::Dense).unwrap();
-    let params = CpdParams { outlier_weight: 0.7, ..CpdParams::default() };
+    let params = CpdParams {
+        outlier_weight: 0.7,
+        ..CpdParams::default()
+    };
     let out = register(&placed(&model), &data, &kernel, &params).unwrap();
     let err = surface_error(&out.points, &truth);
-    assert!(err < 0.01, "mean node-to-surface error {err} m with outliers");
+    assert!(
+        err < 0.01,
+        "mean node-to-surface error {err} m with outliers"
+    );
 }
 
 #[test]
@@ -172,11 +236,17 @@ fn robust_to_occlusion_of_a_third_of_the_belt() {
     let model = GridModel::paper_belt(15, 4).unwrap();
     let truth = dense_surface(0.1, |_, _| true);
     // A 35 cm band across the belt is missing (an arm in front of it).
-    let data: Vec<_> = dense_surface(0.1, |s, _| !(-0.05..0.30).contains(&s)).into_iter().step_by(4).collect();
+    let data: Vec<_> = dense_surface(0.1, |s, _| !(-0.05..0.30).contains(&s))
+        .into_iter()
+        .step_by(4)
+        .collect();
     let kernel = Kernel::new(&model.rest_points(), 0.25, Solver::Dense).unwrap();
     let out = register(&placed(&model), &data, &kernel, &CpdParams::default()).unwrap();
     let err = surface_error(&out.points, &truth);
-    assert!(err < 0.015, "mean node-to-surface error {err} m under occlusion");
+    assert!(
+        err < 0.015,
+        "mean node-to-surface error {err} m under occlusion"
+    );
     // Coherence keeps the hidden nodes spread: the model's length stays near the belt's.
     let ends = (out.points[0] - out.points[model.index(14, 0)]).norm();
     assert!(ends > 0.8, "model collapsed to {ends} m");
@@ -187,13 +257,33 @@ fn bad_inputs_are_refused_by_name() {
     let model = GridModel::paper_belt(4, 2).unwrap();
     let kernel = Kernel::new(&model.rest_points(), 0.25, Solver::Dense).unwrap();
     let y = placed(&model);
-    assert_eq!(register(&y, &[], &kernel, &CpdParams::default()), Err(CpdError::EmptyData));
+    assert_eq!(
+        register(&y, &[], &kernel, &CpdParams::default()),
+        Err(CpdError::EmptyData)
+    );
     let nan = [Point3::new(0.0, f64::NAN, 1.0)];
-    assert_eq!(register(&y, &nan, &kernel, &CpdParams::default()), Err(CpdError::NonFinite { set: "data", index: 0 }));
-    let bad = CpdParams { outlier_weight: 1.0, ..CpdParams::default() };
-    assert!(register(&y, &y, &kernel, &bad).unwrap_err().to_string().contains("outlier_weight"));
-    assert!(matches!(register(&y[..3], &y, &kernel, &CpdParams::default()), Err(CpdError::SizeMismatch { .. })));
+    assert_eq!(
+        register(&y, &nan, &kernel, &CpdParams::default()),
+        Err(CpdError::NonFinite {
+            set: "data",
+            index: 0
+        })
+    );
+    let bad = CpdParams {
+        outlier_weight: 1.0,
+        ..CpdParams::default()
+    };
+    assert!(register(&y, &y, &kernel, &bad)
+        .unwrap_err()
+        .to_string()
+        .contains("outlier_weight"));
+    assert!(matches!(
+        register(&y[..3], &y, &kernel, &CpdParams::default()),
+        Err(CpdError::SizeMismatch { .. })
+    ));
     assert!(Kernel::new(&model.rest_points(), 0.2, Solver::LowRank { rank: 99 }).is_err());
-    assert!(Kernel::new(&model.rest_points(), -1.0, Solver::Dense).unwrap_err().to_string().contains("beta_m"));
+    assert!(Kernel::new(&model.rest_points(), -1.0, Solver::Dense)
+        .unwrap_err()
+        .to_string()
+        .contains("beta_m"));
 }
-

@@ -88,15 +88,25 @@ impl BeltPlacement {
             }
             let (s0, u0, h0) = table[k];
             let (s1, u1, h1) = table[(k + 1).min(table.len() - 1)];
-            let f = if s1 > s0 { ((s - s0) / (s1 - s0)).clamp(0.0, 1.0) } else { 0.0 };
+            let f = if s1 > s0 {
+                ((s - s0) / (s1 - s0)).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             let (u, h) = (u0 + f * (u1 - u0), h0 + f * (h1 - h0));
             for j in 0..n_t {
                 let t = BELT_WIDTH_M * (j as f64 / (n_t - 1) as f64 - 0.5);
                 let z = BELT_THICKNESS_M + h * (1.0 + lift * t / (BELT_WIDTH_M / 2.0));
-                points_world.push(Point3::from(centre + (u - u_end / 2.0) * e_len + t * e_wid + z * Vector3::z()));
+                points_world.push(Point3::from(
+                    centre + (u - u_end / 2.0) * e_len + t * e_wid + z * Vector3::z(),
+                ));
             }
         }
-        BeltSurface { n_s, n_t, points_world }
+        BeltSurface {
+            n_s,
+            n_t,
+            points_world,
+        }
     }
 }
 
@@ -108,29 +118,55 @@ mod tests {
     fn centreline_length(surface: &BeltSurface) -> f64 {
         let mid = surface.n_t / 2;
         (1..surface.n_s)
-            .map(|i| (surface.points_world[i * surface.n_t + mid] - surface.points_world[(i - 1) * surface.n_t + mid]).norm())
+            .map(|i| {
+                (surface.points_world[i * surface.n_t + mid]
+                    - surface.points_world[(i - 1) * surface.n_t + mid])
+                    .norm()
+            })
             .sum()
     }
 
     #[test]
     fn flat_belt_has_the_papers_size() {
-        let p = BeltPlacement { centre_xy_m: [1.0, 0.2], yaw_rad: 0.3, bend: None };
+        let p = BeltPlacement {
+            centre_xy_m: [1.0, 0.2],
+            yaw_rad: 0.3,
+            bend: None,
+        };
         let s = p.surface(105, 32);
         assert_relative_eq!(centreline_length(&s), BELT_LENGTH_M, epsilon = 1e-9);
         let width = (s.points_world[31] - s.points_world[0]).norm();
         assert_relative_eq!(width, BELT_WIDTH_M, epsilon = 1e-9);
-        assert!(s.points_world.iter().all(|q| (q.z - BELT_THICKNESS_M).abs() < 1e-12));
+        assert!(s
+            .points_world
+            .iter()
+            .all(|q| (q.z - BELT_THICKNESS_M).abs() < 1e-12));
     }
 
     #[test]
     fn bent_belt_keeps_its_length_and_raises_one_edge() {
-        let bend = Bend { at_fraction: 0.4, span_m: 0.35, height_m: 0.15, edge_lift: 0.3 };
-        let p = BeltPlacement { centre_xy_m: [1.0, 0.0], yaw_rad: 0.0, bend: Some(bend) };
+        let bend = Bend {
+            at_fraction: 0.4,
+            span_m: 0.35,
+            height_m: 0.15,
+            edge_lift: 0.3,
+        };
+        let p = BeltPlacement {
+            centre_xy_m: [1.0, 0.0],
+            yaw_rad: 0.0,
+            bend: Some(bend),
+        };
         let s = p.surface(209, 32);
         assert_relative_eq!(centreline_length(&s), BELT_LENGTH_M, epsilon = 2e-3);
         let top = s.points_world.iter().map(|q| q.z).fold(0.0, f64::max);
         assert_relative_eq!(top, BELT_THICKNESS_M + 0.15 * 1.3, epsilon = 2e-3);
-        let top_index = s.points_world.iter().enumerate().max_by(|a, b| a.1.z.total_cmp(&b.1.z)).unwrap().0;
+        let top_index = s
+            .points_world
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.z.total_cmp(&b.1.z))
+            .unwrap()
+            .0;
         assert_eq!(top_index % 32, 31, "the t = +W/2 edge is the raised one");
     }
 }

@@ -44,7 +44,9 @@ pub enum SceneError {
     #[error("scene geometry: {0}")]
     Geometry(String),
     /// The occlusion asked for cannot be reached with the arm.
-    #[error("scene: cannot occlude {wanted:.0} % of the belt with the arm (at most {reached:.0} %)")]
+    #[error(
+        "scene: cannot occlude {wanted:.0} % of the belt with the arm (at most {reached:.0} %)"
+    )]
     OcclusionUnreachable {
         /// Percent asked for.
         wanted: f64,
@@ -73,7 +75,13 @@ pub struct Lighting {
 
 impl Default for Lighting {
     fn default() -> Self {
-        Self { gain: 1.0, tint_rgb: [1.0, 1.0, 1.0], ambient: 0.45, towards_light_world: [-0.3, 0.2, 1.0], noise_counts: 3.0 }
+        Self {
+            gain: 1.0,
+            tint_rgb: [1.0, 1.0, 1.0],
+            ambient: 0.45,
+            towards_light_world: [-0.3, 0.2, 1.0],
+            noise_counts: 3.0,
+        }
     }
 }
 
@@ -92,7 +100,12 @@ pub struct DepthNoise {
 
 impl Default for DepthNoise {
     fn default() -> Self {
-        Self { sigma0_m: 0.0012, sigma2_per_m2: 0.0019, dropout: 0.01, range_m: [0.5, 4.5] }
+        Self {
+            sigma0_m: 0.0012,
+            sigma2_per_m2: 0.0019,
+            dropout: 0.01,
+            range_m: [0.5, 4.5],
+        }
     }
 }
 
@@ -141,7 +154,12 @@ pub enum Preset {
 
 impl Preset {
     /// Every preset.
-    pub const ALL: [Preset; 4] = [Preset::Flat, Preset::Bent, Preset::FlatOccluded, Preset::BentOccluded];
+    pub const ALL: [Preset; 4] = [
+        Preset::Flat,
+        Preset::Bent,
+        Preset::FlatOccluded,
+        Preset::BentOccluded,
+    ];
 
     /// The preset's name on the command line.
     pub fn name(self) -> &'static str {
@@ -162,7 +180,13 @@ impl Preset {
     /// noise. Seed 0 is the nominal scene.
     pub fn params(self, seed: u64) -> SceneParams {
         let mut rng = rand::rngs::StdRng::seed_from_u64(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15));
-        let jitter = |rng: &mut rand::rngs::StdRng, a: f64| if seed == 0 { 0.0 } else { rng.random_range(-a..a) };
+        let jitter = |rng: &mut rand::rngs::StdRng, a: f64| {
+            if seed == 0 {
+                0.0
+            } else {
+                rng.random_range(-a..a)
+            }
+        };
         let bent = matches!(self, Preset::Bent | Preset::BentOccluded);
         let bend = bent.then(|| Bend {
             at_fraction: 0.55 + jitter(&mut rng, 0.1),
@@ -180,9 +204,17 @@ impl Preset {
         } else {
             Lighting {
                 gain: rng.random_range(0.45..1.35),
-                tint_rgb: [1.0, rng.random_range(0.85..1.0), rng.random_range(0.7..1.05)],
+                tint_rgb: [
+                    1.0,
+                    rng.random_range(0.85..1.0),
+                    rng.random_range(0.7..1.05),
+                ],
                 ambient: rng.random_range(0.3..0.6),
-                towards_light_world: [rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), 1.0],
+                towards_light_world: [
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    1.0,
+                ],
                 noise_counts: 3.0,
             }
         };
@@ -191,8 +223,17 @@ impl Preset {
             camera_height_m: 1.5,
             look_at_xy_m: [1.0, 0.0],
             belt,
-            bobbin: Some(Bobbin { centre_xy_m: [2.35, -0.05], axis_yaw_rad: 1.5708, radius_m: 0.665, width_m: 0.38 }),
-            arm_occlusion: if matches!(self, Preset::FlatOccluded | Preset::BentOccluded) { 0.3 } else { 0.0 },
+            bobbin: Some(Bobbin {
+                centre_xy_m: [2.35, -0.05],
+                axis_yaw_rad: std::f64::consts::FRAC_PI_2,
+                radius_m: 0.665,
+                width_m: 0.38,
+            }),
+            arm_occlusion: if matches!(self, Preset::FlatOccluded | Preset::BentOccluded) {
+                0.3
+            } else {
+                0.0
+            },
             lighting,
             depth_noise: DepthNoise::default(),
             seed,
@@ -232,30 +273,84 @@ pub fn head_camera_pose(height_m: f64, look_at_xy_m: [f64; 2]) -> Isometry3<f64>
     let x_c = z_c.cross(&Vector3::z()).normalize();
     let y_c = z_c.cross(&x_c);
     let rot = Rotation3::from_basis_unchecked(&[x_c, y_c, z_c]);
-    Isometry3::from_parts(Translation3::from(eye), UnitQuaternion::from_rotation_matrix(&rot))
+    Isometry3::from_parts(
+        Translation3::from(eye),
+        UnitQuaternion::from_rotation_matrix(&rot),
+    )
 }
 
 fn check(name: &'static str, value: f64, ok: bool, domain: &'static str) -> Result<(), SceneError> {
     if ok && value.is_finite() {
         Ok(())
     } else {
-        Err(SceneError::BadParameter { name, value, domain })
+        Err(SceneError::BadParameter {
+            name,
+            value,
+            domain,
+        })
     }
 }
 
 impl SceneParams {
     fn validate(&self) -> Result<(), SceneError> {
-        self.intrinsics.validate().map_err(|e| SceneError::Geometry(e.to_string()))?;
-        check("camera_height_m", self.camera_height_m, self.camera_height_m > 0.1, "(0.1, inf) m")?;
-        check("arm_occlusion", self.arm_occlusion, (0.0..0.8).contains(&self.arm_occlusion), "[0, 0.8)")?;
-        check("lighting.gain", self.lighting.gain, self.lighting.gain > 0.0, "(0, inf)")?;
-        check("lighting.ambient", self.lighting.ambient, (0.0..=1.0).contains(&self.lighting.ambient), "[0, 1]")?;
-        check("depth_noise.dropout", self.depth_noise.dropout, (0.0..1.0).contains(&self.depth_noise.dropout), "[0, 1)")?;
+        self.intrinsics
+            .validate()
+            .map_err(|e| SceneError::Geometry(e.to_string()))?;
+        check(
+            "camera_height_m",
+            self.camera_height_m,
+            self.camera_height_m > 0.1,
+            "(0.1, inf) m",
+        )?;
+        check(
+            "arm_occlusion",
+            self.arm_occlusion,
+            (0.0..0.8).contains(&self.arm_occlusion),
+            "[0, 0.8)",
+        )?;
+        check(
+            "lighting.gain",
+            self.lighting.gain,
+            self.lighting.gain > 0.0,
+            "(0, inf)",
+        )?;
+        check(
+            "lighting.ambient",
+            self.lighting.ambient,
+            (0.0..=1.0).contains(&self.lighting.ambient),
+            "[0, 1]",
+        )?;
+        check(
+            "depth_noise.dropout",
+            self.depth_noise.dropout,
+            (0.0..1.0).contains(&self.depth_noise.dropout),
+            "[0, 1)",
+        )?;
         if let Some(b) = self.belt.bend {
-            check("bend.at_fraction", b.at_fraction, b.at_fraction > 0.0 && b.at_fraction < 1.0, "(0, 1)")?;
-            check("bend.span_m", b.span_m, b.span_m > 0.0 && b.span_m < 1.0, "(0, 1) m")?;
-            check("bend.height_m", b.height_m, b.height_m >= 0.0 && b.height_m < 0.5, "[0, 0.5) m")?;
-            check("bend.edge_lift", b.edge_lift, (0.0..1.0).contains(&b.edge_lift), "[0, 1)")?;
+            check(
+                "bend.at_fraction",
+                b.at_fraction,
+                b.at_fraction > 0.0 && b.at_fraction < 1.0,
+                "(0, 1)",
+            )?;
+            check(
+                "bend.span_m",
+                b.span_m,
+                b.span_m > 0.0 && b.span_m < 1.0,
+                "(0, 1) m",
+            )?;
+            check(
+                "bend.height_m",
+                b.height_m,
+                b.height_m >= 0.0 && b.height_m < 0.5,
+                "[0, 0.5) m",
+            )?;
+            check(
+                "bend.edge_lift",
+                b.edge_lift,
+                (0.0..1.0).contains(&b.edge_lift),
+                "[0, 1)",
+            )?;
         }
         Ok(())
     }
@@ -274,7 +369,12 @@ pub fn generate(params: &SceneParams) -> Result<SyntheticFrame, SceneError> {
     let pose_world_camera = head_camera_pose(params.camera_height_m, params.look_at_xy_m);
     let surface_world = params.belt.surface(105, 32);
     let eye = Point3::from(pose_world_camera.translation.vector);
-    let mut shapes = SceneShapes::new(&surface_world.points_world, grid_triangles(105, 32), params.bobbin, None)?;
+    let mut shapes = SceneShapes::new(
+        &surface_world.points_world,
+        grid_triangles(105, 32),
+        params.bobbin,
+        None,
+    )?;
     let (w, h) = (k.width as usize, k.height as usize);
     let dirs: Vec<(Vector3<f64>, Vector3<f64>)> = (0..w * h)
         .map(|i| {
@@ -283,30 +383,56 @@ pub fn generate(params: &SceneParams) -> Result<SyntheticFrame, SceneError> {
         })
         .collect();
     // Without the arm: where is the belt seen, and where would it be alone (for the total occlusion)?
-    let static_hits: Vec<_> = dirs.iter().map(|(_, d)| shapes.cast(&eye, d, false)).collect();
+    let static_hits: Vec<_> = dirs
+        .iter()
+        .map(|(_, d)| shapes.cast(&eye, d, false))
+        .collect();
     let belt_toi: Vec<(usize, f64)> = static_hits
         .iter()
         .enumerate()
-        .filter_map(|(i, hit)| hit.filter(|h| h.surface == Surface::Belt).map(|h| (i, h.toi_m)))
+        .filter_map(|(i, hit)| {
+            hit.filter(|h| h.surface == Surface::Belt)
+                .map(|h| (i, h.toi_m))
+        })
         .collect();
     if belt_toi.is_empty() {
         return Err(SceneError::BeltNotVisible);
     }
-    let belt_alone = SceneShapes::new(&surface_world.points_world, grid_triangles(105, 32), None, None)?;
+    let belt_alone = SceneShapes::new(
+        &surface_world.points_world,
+        grid_triangles(105, 32),
+        None,
+        None,
+    )?;
     let alone_pixels = dirs
         .iter()
-        .filter(|(_, d)| belt_alone.cast(&eye, d, false).is_some_and(|h| h.surface == Surface::Belt))
+        .filter(|(_, d)| {
+            belt_alone
+                .cast(&eye, d, false)
+                .is_some_and(|h| h.surface == Surface::Belt)
+        })
         .count();
     let arm_occlusion = place_arm(&mut shapes, params, &eye, &surface_world, &dirs, &belt_toi)?;
 
     let mut rng = rand::rngs::StdRng::seed_from_u64(params.seed);
-    let color_noise = Normal::new(0.0, params.lighting.noise_counts.max(0.0)).map_err(|e| SceneError::Geometry(e.to_string()))?;
-    let light = Vector3::from(params.lighting.towards_light_world).try_normalize(1e-9).unwrap_or(Vector3::z());
+    let color_noise = Normal::new(0.0, params.lighting.noise_counts.max(0.0))
+        .map_err(|e| SceneError::Geometry(e.to_string()))?;
+    let light = Vector3::from(params.lighting.towards_light_world)
+        .try_normalize(1e-9)
+        .unwrap_or(Vector3::z());
     let mut color = ColorImage::filled(k.width, k.height, [0, 0, 0]);
-    let mut depth = DepthImage { width: k.width, height: k.height, depth: vec![0; w * h] };
+    let mut depth = DepthImage {
+        width: k.width,
+        height: k.height,
+        depth: vec![0; w * h],
+    };
     let mut belt_pixels = 0;
     for (i, (d_cam, d_world)) in dirs.iter().enumerate() {
-        let hit = if params.arm_occlusion > 0.0 { shapes.cast(&eye, d_world, true) } else { static_hits[i] };
+        let hit = if params.arm_occlusion > 0.0 {
+            shapes.cast(&eye, d_world, true)
+        } else {
+            static_hits[i]
+        };
         let Some(hit) = hit else { continue };
         belt_pixels += usize::from(hit.surface == Surface::Belt);
         let albedo = match hit.surface {
@@ -315,10 +441,12 @@ pub fn generate(params: &SceneParams) -> Result<SyntheticFrame, SceneError> {
             Surface::Bobbin => ALBEDO_BOBBIN,
             Surface::Arm => ALBEDO_ARM,
         };
-        let shade = params.lighting.ambient + (1.0 - params.lighting.ambient) * hit.normal_world.dot(&light).abs();
+        let shade = params.lighting.ambient
+            + (1.0 - params.lighting.ambient) * hit.normal_world.dot(&light).abs();
         let mut rgb = [0u8; 3];
         for c in 0..3 {
-            let v = 255.0 * albedo[c] * params.lighting.tint_rgb[c] * params.lighting.gain * shade + color_noise.sample(&mut rng);
+            let v = 255.0 * albedo[c] * params.lighting.tint_rgb[c] * params.lighting.gain * shade
+                + color_noise.sample(&mut rng);
             rgb[c] = v.round().clamp(0.0, 255.0) as u8;
         }
         color.put((i % w) as i64, (i / w) as i64, rgb);
@@ -332,17 +460,33 @@ pub fn generate(params: &SceneParams) -> Result<SyntheticFrame, SceneError> {
     }
     let camera_world = pose_world_camera.inverse();
     let surface_camera = BeltSurface {
-        points_world: surface_world.points_world.iter().map(|p| camera_world * p).collect(),
+        points_world: surface_world
+            .points_world
+            .iter()
+            .map(|p| camera_world * p)
+            .collect(),
         ..surface_world.clone()
     };
     let frame = RgbdFrame {
         color,
         depth,
         depth_scale_m: 0.001,
-        camera: Camera { intrinsics: k, pose_world_camera: Some(pose_world_camera) },
+        camera: Camera {
+            intrinsics: k,
+            pose_world_camera: Some(pose_world_camera),
+        },
     };
     let total_occlusion = 1.0 - belt_pixels as f64 / alone_pixels.max(1) as f64;
-    Ok(SyntheticFrame { frame, truth: Truth { surface_camera, surface_world, arm_occlusion, total_occlusion, belt_pixels } })
+    Ok(SyntheticFrame {
+        frame,
+        truth: Truth {
+            surface_camera,
+            surface_world,
+            arm_occlusion,
+            total_occlusion,
+            belt_pixels,
+        },
+    })
 }
 
 /// Places the arm (a capsule from the right shoulder towards a point above the belt) and bisects its radius
@@ -359,18 +503,28 @@ fn place_arm(
         return Ok(0.0);
     }
     let n = surface_world.points_world.len() as f64;
-    let centre = surface_world.points_world.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / n;
+    let centre = surface_world
+        .points_world
+        .iter()
+        .fold(Vector3::zeros(), |a, p| a + p.coords)
+        / n;
     let shoulder = eye + Vector3::new(0.05, -0.3, -0.35);
     let hand = eye + (centre + Vector3::new(0.0, 0.15, 0.1) - eye.coords) * 0.6;
     let hidden = |shapes: &SceneShapes| {
-        belt_toi.iter().filter(|(i, toi)| shapes.arm_toi(eye, &dirs[*i].1, *toi).is_some()).count() as f64
+        belt_toi
+            .iter()
+            .filter(|(i, toi)| shapes.arm_toi(eye, &dirs[*i].1, *toi).is_some())
+            .count() as f64
             / belt_toi.len() as f64
     };
     let (mut lo, mut hi) = (0.005, 0.3);
     shapes.set_arm(Some((shoulder, hand, hi)));
     let reached = hidden(shapes);
     if reached < params.arm_occlusion {
-        return Err(SceneError::OcclusionUnreachable { wanted: 100.0 * params.arm_occlusion, reached: 100.0 * reached });
+        return Err(SceneError::OcclusionUnreachable {
+            wanted: 100.0 * params.arm_occlusion,
+            reached: 100.0 * reached,
+        });
     }
     for _ in 0..18 {
         let mid = 0.5 * (lo + hi);
@@ -387,7 +541,12 @@ fn place_arm(
 
 /// A sequence of `frames` frames of a moving belt (for tracking): starting from `params`, the belt slides
 /// `step_m` per frame along +y and turns `turn_rad` per frame, and a bend's crest rises by 2 mm per frame.
-pub fn sequence(params: &SceneParams, frames: usize, step_m: f64, turn_rad: f64) -> Result<Vec<SyntheticFrame>, SceneError> {
+pub fn sequence(
+    params: &SceneParams,
+    frames: usize,
+    step_m: f64,
+    turn_rad: f64,
+) -> Result<Vec<SyntheticFrame>, SceneError> {
     (0..frames)
         .map(|f| {
             let mut p = params.clone();
@@ -420,17 +579,28 @@ mod tests {
     #[test]
     fn occluded_preset_hides_the_asked_share() {
         let s = generate(&Preset::BentOccluded.params(0)).unwrap();
-        assert!((s.truth.arm_occlusion - 0.3).abs() < 0.01, "{}", s.truth.arm_occlusion);
+        assert!(
+            (s.truth.arm_occlusion - 0.3).abs() < 0.01,
+            "{}",
+            s.truth.arm_occlusion
+        );
         let flat = generate(&Preset::Flat.params(0)).unwrap();
         assert_eq!(flat.truth.arm_occlusion, 0.0);
-        assert!(flat.truth.belt_pixels > 10_000, "{}", flat.truth.belt_pixels);
+        assert!(
+            flat.truth.belt_pixels > 10_000,
+            "{}",
+            flat.truth.belt_pixels
+        );
     }
 
     #[test]
     fn bad_parameters_are_named() {
         let mut p = Preset::Flat.params(0);
         p.arm_occlusion = 0.9;
-        assert!(generate(&p).unwrap_err().to_string().contains("arm_occlusion"));
+        assert!(generate(&p)
+            .unwrap_err()
+            .to_string()
+            .contains("arm_occlusion"));
         p = Preset::Flat.params(0);
         p.belt.centre_xy_m = [-5.0, 0.0];
         assert_eq!(generate(&p).unwrap_err(), SceneError::BeltNotVisible);

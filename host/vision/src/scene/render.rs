@@ -69,31 +69,50 @@ impl SceneShapes {
         arm_segment_world: Option<(Point3<f64>, Point3<f64>, f64)>,
     ) -> Result<Self, SceneError> {
         let verts = belt_points_world.iter().map(|p| pv(&p.coords)).collect();
-        let belt = TriMesh::new(verts, belt_triangles).map_err(|e| SceneError::Geometry(format!("belt mesh: {e:?}")))?;
+        let belt = TriMesh::new(verts, belt_triangles)
+            .map_err(|e| SceneError::Geometry(format!("belt mesh: {e:?}")))?;
         let bobbin = bobbin.map(|b| {
             // parry's cylinder runs along its local y axis; turn y onto the horizontal axis direction.
             let axis = Vector3::new(b.axis_yaw_rad.cos(), b.axis_yaw_rad.sin(), 0.0);
             let rot = nalgebra::UnitQuaternion::rotation_between(&Vector3::y(), &axis)
-                .unwrap_or_else(|| nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI));
+                .unwrap_or_else(|| {
+                    nalgebra::UnitQuaternion::from_axis_angle(
+                        &Vector3::z_axis(),
+                        std::f64::consts::PI,
+                    )
+                });
             let pose = Isometry3::from_parts(
                 nalgebra::Translation3::new(b.centre_xy_m[0], b.centre_xy_m[1], b.radius_m),
                 rot,
             );
-            (Cylinder::new((b.width_m / 2.0) as f32, b.radius_m as f32), pose)
+            (
+                Cylinder::new((b.width_m / 2.0) as f32, b.radius_m as f32),
+                pose,
+            )
         });
-        let arm = arm_segment_world.map(|(a, b, r)| Capsule::new(pv(&a.coords), pv(&b.coords), r as f32));
-        Ok(Self { floor: HalfSpace::new(PVec::Z), belt, bobbin, arm })
+        let arm =
+            arm_segment_world.map(|(a, b, r)| Capsule::new(pv(&a.coords), pv(&b.coords), r as f32));
+        Ok(Self {
+            floor: HalfSpace::new(PVec::Z),
+            belt,
+            bobbin,
+            arm,
+        })
     }
 
     /// Replaces the arm.
     pub fn set_arm(&mut self, arm_segment_world: Option<(Point3<f64>, Point3<f64>, f64)>) {
-        self.arm = arm_segment_world.map(|(a, b, r)| Capsule::new(pv(&a.coords), pv(&b.coords), r as f32));
+        self.arm =
+            arm_segment_world.map(|(a, b, r)| Capsule::new(pv(&a.coords), pv(&b.coords), r as f32));
     }
 
     /// Distance along the unit ray to the arm, if it is hit within `max_m`.
     pub fn arm_toi(&self, origin: &Point3<f64>, dir: &Vector3<f64>, max_m: f64) -> Option<f64> {
         let ray = Ray::new(pv(&origin.coords), pv(dir));
-        self.arm.as_ref()?.cast_local_ray(&ray, max_m as f32, true).map(f64::from)
+        self.arm
+            .as_ref()?
+            .cast_local_ray(&ray, max_m as f32, true)
+            .map(f64::from)
     }
 
     /// The nearest hit of a ray (origin and unit direction in the world frame), arm included or not.
@@ -104,7 +123,11 @@ impl SceneShapes {
         let mut consider = |toi: f32, normal: PVec, surface: Surface| {
             let toi_m = f64::from(toi);
             if best.is_none_or(|b| toi_m < b.toi_m) {
-                best = Some(Hit { toi_m, surface, normal_world: nv(normal) });
+                best = Some(Hit {
+                    toi_m,
+                    surface,
+                    normal_world: nv(normal),
+                });
             }
         };
         if let Some(i) = self.floor.cast_local_ray_and_get_normal(&ray, max, true) {
@@ -118,7 +141,11 @@ impl SceneShapes {
             let d = pose.inverse_transform_vector(dir);
             let local = Ray::new(pv(&o.coords), pv(&d));
             if let Some(i) = cyl.cast_local_ray_and_get_normal(&local, max, true) {
-                consider(i.time_of_impact, pv(&(pose.rotation * nv(i.normal))), Surface::Bobbin);
+                consider(
+                    i.time_of_impact,
+                    pv(&(pose.rotation * nv(i.normal))),
+                    Surface::Bobbin,
+                );
             }
         }
         if with_arm {
