@@ -23,6 +23,19 @@ fn min_median(mut v: Vec<f64>) -> (f64, f64) {
     (v[0], v[v.len() / 2])
 }
 
+fn detector(
+    rows: usize,
+    cols: usize,
+    leaf_m: f64,
+) -> Result<Detector, belt_vision::detect::DetectError> {
+    Detector::new(DetectParams {
+        rows,
+        cols,
+        leaf_m,
+        ..DetectParams::default()
+    })
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let scene = generate(&Preset::Bent.params(0))?;
     // The leaf size that gives about 400 belt points, as in the paper.
@@ -103,12 +116,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     println!("\nwhole pipeline per 640 x 480 frame (deproject, segment, voxel, floor RANSAC, PCA, CPD, grasps), cold start:");
     for (rows, cols, paper_ms) in TABLE_I {
-        let mut det = Detector::new(DetectParams {
-            rows,
-            cols,
-            leaf_m,
-            ..DetectParams::default()
-        })?;
+        let mut det = detector(rows, cols, leaf_m)?;
         let mut times = Vec::new();
         let mut cpd = Vec::new();
         for _ in 0..REPEATS {
@@ -134,12 +142,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         0.5f64.to_radians(),
     )?;
     for (rows, cols, _) in TABLE_I {
-        let mut det = Detector::new(DetectParams {
-            rows,
-            cols,
-            leaf_m,
-            ..DetectParams::default()
-        })?;
+        let mut det = detector(rows, cols, leaf_m)?;
         det.tracking = true;
         let (mut total, mut cpd, mut iters, mut err) = (Vec::new(), Vec::new(), 0, 0.0);
         for (i, s) in seq.iter().enumerate() {
