@@ -1,1 +1,17 @@
-//! Parts feeder: stable placements, grasps, arm kinematics, the regrasp graph and the MPPH pipeline simulation.
+//! Parts feeder: stable placements, grasps, arm kinematics, the regrasp graph and the MPPH pipeline
+//! simulation, after Wan et al., "Robotic General Parts Feeder: Bin-picking, Regrasping, and Kitting".
+//!
+//! See `README.md` for the equations, the conventions and the figures measured.
+
+pub mod mesh;
+
+pub use mesh::{LengthUnit, MeshError, TriMesh};
+pub mod parts;
+
+pub use parts::{catalog, catalog_part, Part, PartError};
+pub mod grasp;
+pub mod placement;
+pub mod arm;
+pub mod kitting;
+pub mod regrasp;
+pub mod uncertainty;

@@ -1,0 +1,470 @@
+//! The regrasp graph (Wan et al., Sec. IV; REFERENCE.md "Regrasp planning conventions").
+//!
+//! A node is (arm, part state, grasp) that is IK-feasible — at the grasp and at its approach pose
+//! `approach_m` back along the tool axis — and collision-free: gripper vs part (grasp sampling),
+//! gripper vs surface or tray walls (here), gripper vs gripper (handover edges). Part states are
+//! stable placements on the isolation surface at `yaw_steps` yaws, poses held in the air at each
+//! handover point (the 24 rotations that map the part's axes onto the world's), and the tray slot.
+//! Edges:
+//! - transfer: the same arm keeps its grasp and carries the part from one state to another;
+//! - surface regrasp (transit): the arm puts the part down on the surface and picks it up with another
+//!   grasp;
+//! - handover: at a handover point the giver's and the receiver's grippers hold the part together,
+//!   then the giver lets go.
+//!
+//! Transfer and transit edges are implicit (nodes indexed by (arm, grasp) and by state); handover
+//! edges are stored with the angle between the two closing axes and their cross axis, which the
+//! robustness rule needs.
+
+use crate::arm::cell::{retreat, CellLayout, StationKind};
+use crate::arm::Joints;
+use crate::grasp::{grippers_collide, sample_grasps, Grasp, GraspError, GraspParams, Gripper};
+use crate::kitting::TraySlot;
+use crate::parts::Part;
+use crate::placement::{placements, Placement, PlacementError};
+use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use std::collections::HashSet;
+
+/// Graph construction parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GraphParams {
+    /// Yaw samples per placement on the surface.
+    pub yaw_steps: usize,
+    /// Surface placements (most stable first) used for surface regrasps.
+    pub max_surface_placements: usize,
+    /// Approach and retreat distance along the tool axis, m.
+    pub approach_m: f64,
+    /// Gap the gripper keeps to a surface, m.
+    pub surface_clearance_m: f64,
+    /// Grasp sampling.
+    pub grasp: GraspParams,
+}
+
+impl Default for GraphParams {
+    /// 8 yaws, 6 regrasp placements, 30 mm approach, 1 mm clearance.
+    fn default() -> Self {
+        GraphParams {
+            yaw_steps: 8,
+            max_surface_placements: 6,
+            approach_m: 0.03,
+            surface_clearance_m: 1.0e-3,
+            grasp: GraspParams::default(),
+        }
+    }
+}
+
+/// What is wrong when a graph cannot be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum GraphError {
+    /// Placements failed.
+    #[error(transparent)]
+    Placement(#[from] PlacementError),
+    /// Grasps failed.
+    #[error(transparent)]
+    Grasp(#[from] GraspError),
+    /// The layout lacks a station the planner needs.
+    #[error("the cell layout has no {0:?} station")]
+    MissingStation(StationKind),
+    /// A parameter is out of range.
+    #[error("graph parameter {name} = {value} is out of range ({expected})")]
+    BadParameter {
+        /// Parameter name.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// The valid range.
+        expected: &'static str,
+    },
+}
+
+/// Where the part is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum StateKind {
+    /// Resting on a surface station in a placement at a yaw index.
+    Surface {
+        /// Station index.
+        station: usize,
+        /// Placement index.
+        placement: usize,
+        /// Yaw index (0..yaw_steps).
+        yaw: usize,
+    },
+    /// Held in the air at a handover station in one of the 24 axis-aligned orientations.
+    Air {
+        /// Station index.
+        station: usize,
+        /// Orientation index (0..24).
+        orientation: usize,
+    },
+    /// Seated in the tray slot.
+    Tray {
+        /// Station index.
+        station: usize,
+    },
+}
+
+/// A part state and its world pose.
+#[derive(Debug, Clone, PartialEq)]
+pub struct State {
+    /// Which state.
+    pub kind: StateKind,
+    /// Part pose in the world.
+    pub pose_world_part: Isometry3<f64>,
+}
+
+/// A graph node: arm `arm` holds (or can take) the part in `state` with `grasp`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Node {
+    /// Arm index in the layout.
+    pub arm: usize,
+    /// State index (into [`RegraspGraph::states`]); `usize::MAX` for a query's start state.
+    pub state: usize,
+    /// Grasp index.
+    pub grasp: usize,
+    /// Joints at the grasp, rad.
+    pub q: Joints,
+    /// Joints at the approach pose, rad.
+    pub q_approach: Joints,
+}
+
+/// A stored handover edge.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HandoverEdge {
+    /// Receiving node.
+    pub to: u32,
+    /// |a_giver . a_receiver|: 0 for perpendicular closing axes, 1 for parallel.
+    pub axes_cos: f64,
+    /// Unit cross axis a_giver x a_receiver in the part frame (zero when parallel).
+    pub cross_axis_part: Vector3<f64>,
+}
+
+/// A part with everything the planner precomputes for it.
+#[derive(Debug, Clone)]
+pub struct PartModel {
+    /// The part.
+    pub part: Part,
+    /// Its stable placements.
+    pub placements: Vec<Placement>,
+    /// Its collision-free antipodal grasps.
+    pub grasps: Vec<Grasp>,
+    /// The gripper.
+    pub gripper: Gripper,
+    /// Gripper corner points (at each grasp's approach opening) in the part frame, per grasp.
+    pub grasp_corners_part: Vec<Vec<Point3<f64>>>,
+    /// Vertices of the part's convex hull, part frame.
+    pub hull_part_m: Vec<Point3<f64>>,
+    /// Its tray slot.
+    pub slot: TraySlot,
+}
+
+impl PartModel {
+    /// Placements, grasps and tray slot of `part`.
+    pub fn new(part: Part, gripper: Gripper, params: &GraspParams) -> Result<Self, GraphError> {
+        let placements = placements(&part)?;
+        let grasps = sample_grasps(&part, &gripper, params)?;
+        let grasp_corners_part = grasps
+            .iter()
+            .map(|g| {
+                gripper
+                    .boxes(g.opening_m)
+                    .iter()
+                    .flat_map(|b| b.corners_tcp())
+                    .map(|c| g.pose_part_tcp * c)
+                    .collect()
+            })
+            .collect();
+        let pts: Vec<parry3d_f64::math::Vector> = part
+            .mesh
+            .vertices_m
+            .iter()
+            .map(|p| parry3d_f64::math::Vector::new(p.x, p.y, p.z))
+            .collect();
+        let hull_part_m = parry3d_f64::transformation::convex_hull(&pts)
+            .0
+            .into_iter()
+            .map(|v| Point3::new(v.x, v.y, v.z))
+            .collect();
+        let slot = TraySlot::default_for(&placements)
+            .ok_or_else(|| PlacementError::NoStablePlacement(part.name.clone()))?;
+        Ok(PartModel {
+            part,
+            placements,
+            grasps,
+            gripper,
+            grasp_corners_part,
+            hull_part_m,
+            slot,
+        })
+    }
+
+    /// Lowest world z of grasp `g`'s gripper when the part is at `pose_world_part`, m.
+    pub fn gripper_lowest_z(&self, g: usize, pose_world_part: &Isometry3<f64>) -> f64 {
+        self.grasp_corners_part[g]
+            .iter()
+            .map(|c| (pose_world_part * c).z)
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// The 24 proper rotations that permute the coordinate axes (with signs).
+pub fn axis_rotations() -> Vec<Rotation3<f64>> {
+    let axes = [Vector3::x(), Vector3::y(), Vector3::z()];
+    let mut out = Vec::with_capacity(24);
+    for i in 0..3 {
+        for j in 0..3 {
+            if i == j {
+                continue;
+            }
+            for si in [1.0, -1.0] {
+                for sj in [1.0, -1.0] {
+                    let x = axes[i] * si;
+                    let y = axes[j] * sj;
+                    let z = x.cross(&y);
+                    out.push(Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z])));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The regrasp graph of one part in one cell.
+#[derive(Debug, Clone)]
+pub struct RegraspGraph {
+    /// The part model.
+    pub model: PartModel,
+    /// The cell.
+    pub layout: CellLayout,
+    /// Construction parameters.
+    pub params: GraphParams,
+    /// Arms that take part in regrasping (every arm that does not work at the bin).
+    pub arms: Vec<usize>,
+    /// Part states.
+    pub states: Vec<State>,
+    /// Nodes.
+    pub nodes: Vec<Node>,
+    /// Nodes per state.
+    pub state_nodes: Vec<Vec<u32>>,
+    /// Nodes per (arm, grasp): index arm * grasps + grasp.
+    pub arm_grasp_nodes: Vec<Vec<u32>>,
+    /// Outgoing handover edges per node.
+    pub handovers: Vec<Vec<HandoverEdge>>,
+    /// Edges found invalid by motion validation (lazy re-validation), as node keys.
+    pub invalid: HashSet<(NodeKey, NodeKey)>,
+}
+
+/// A node's identity that survives between queries: (arm, state, grasp), with `state = usize::MAX`
+/// for a query's start state.
+pub type NodeKey = (usize, usize, usize);
+
+impl RegraspGraph {
+    /// Builds the graph of `model` in `layout`.
+    pub fn build(model: PartModel, layout: CellLayout, params: GraphParams) -> Result<Self, GraphError> {
+        if params.yaw_steps == 0 {
+            return Err(GraphError::BadParameter {
+                name: "yaw_steps",
+                value: 0.0,
+                expected: ">= 1",
+            });
+        }
+        if !(params.approach_m.is_finite() && params.approach_m >= 0.0) {
+            return Err(GraphError::BadParameter {
+                name: "approach_m",
+                value: params.approach_m,
+                expected: ">= 0",
+            });
+        }
+        let bin = layout.station_of(StationKind::Bin);
+        let arms: Vec<usize> = (0..layout.arms.len())
+            .filter(|&a| bin.is_none_or(|b| !layout.serves(a, b)))
+            .collect();
+        let surface = layout
+            .station_of(StationKind::Surface)
+            .ok_or(GraphError::MissingStation(StationKind::Surface))?;
+        let tray = layout
+            .station_of(StationKind::Tray)
+            .ok_or(GraphError::MissingStation(StationKind::Tray))?;
+        let mut states = Vec::new();
+        // Surface states: the most stable accepted placements.
+        let mut by_margin: Vec<usize> = (0..model.placements.len())
+            .filter(|&i| model.placements[i].accepted())
+            .collect();
+        by_margin.sort_by(|&a, &b| model.placements[b].margin.total_cmp(&model.placements[a].margin));
+        by_margin.truncate(params.max_surface_placements);
+        let sp = layout.stations[surface].position_world_m;
+        for &placement in &by_margin {
+            for yaw in 0..params.yaw_steps {
+                let yaw_rad = std::f64::consts::TAU * yaw as f64 / params.yaw_steps as f64;
+                states.push(State {
+                    kind: StateKind::Surface {
+                        station: surface,
+                        placement,
+                        yaw,
+                    },
+                    pose_world_part: Translation3::from(sp.coords)
+                        * model.placements[placement].pose_surface_part(0.0, 0.0, yaw_rad),
+                });
+            }
+        }
+        let rotations = axis_rotations();
+        for (s, st) in layout.stations.iter().enumerate() {
+            if st.kind != StationKind::Handover {
+                continue;
+            }
+            for (k, r) in rotations.iter().enumerate() {
+                states.push(State {
+                    kind: StateKind::Air {
+                        station: s,
+                        orientation: k,
+                    },
+                    pose_world_part: Isometry3::from_parts(
+                        Translation3::from(st.position_world_m.coords),
+                        UnitQuaternion::from_rotation_matrix(r),
+                    ),
+                });
+            }
+        }
+        states.push(State {
+            kind: StateKind::Tray { station: tray },
+            pose_world_part: model
+                .slot
+                .pose_world_part(&model.placements, &layout.stations[tray].position_world_m),
+        });
+        let n_grasps = model.grasps.len();
+        let mut graph = RegraspGraph {
+            model,
+            layout,
+            params,
+            arms,
+            state_nodes: vec![Vec::new(); states.len()],
+            states,
+            nodes: Vec::new(),
+            arm_grasp_nodes: Vec::new(),
+            handovers: Vec::new(),
+            invalid: HashSet::new(),
+        };
+        graph.arm_grasp_nodes = vec![Vec::new(); graph.layout.arms.len() * n_grasps];
+        for s in 0..graph.states.len() {
+            let station = graph.station(s);
+            for &arm in &graph.arms.clone() {
+                if !graph.layout.serves(arm, station) {
+                    continue;
+                }
+                for g in 0..n_grasps {
+                    let pose = graph.states[s].pose_world_part;
+                    if let Some(node) = graph.make_node(arm, s, g, &pose) {
+                        let id = graph.nodes.len() as u32;
+                        graph.state_nodes[s].push(id);
+                        graph.arm_grasp_nodes[arm * n_grasps + g].push(id);
+                        graph.nodes.push(node);
+                    }
+                }
+            }
+        }
+        graph.handovers = vec![Vec::new(); graph.nodes.len()];
+        for &(station, giver, receiver) in &graph.layout.handovers.clone() {
+            for s in 0..graph.states.len() {
+                if graph.station(s) != station {
+                    continue;
+                }
+                let pose = graph.states[s].pose_world_part;
+                let ids = graph.state_nodes[s].clone();
+                for &a in ids.iter().filter(|&&i| graph.nodes[i as usize].arm == giver) {
+                    for &b in ids.iter().filter(|&&i| graph.nodes[i as usize].arm == receiver) {
+                        if let Some(e) = graph.handover_edge(&pose, a, b) {
+                            graph.handovers[a as usize].push(e);
+                        }
+                    }
+                }
+            }
+        }
+        Ok(graph)
+    }
+
+    /// Station of state `s`.
+    pub fn station(&self, s: usize) -> usize {
+        match self.states[s].kind {
+            StateKind::Surface { station, .. } | StateKind::Air { station, .. } | StateKind::Tray { station } => {
+                station
+            }
+        }
+    }
+
+    /// Node for `arm` grasping the part at `pose_world_part` with grasp `g`, if feasible: gripper above
+    /// surfaces (and above the tray walls), IK at the grasp and at the approach pose.
+    pub fn make_node(&self, arm: usize, state: usize, g: usize, pose_world_part: &Isometry3<f64>) -> Option<Node> {
+        let station = if state == usize::MAX {
+            self.layout.station_of(StationKind::Surface)?
+        } else {
+            self.station(state)
+        };
+        let st = &self.layout.stations[station];
+        let floor = match st.kind {
+            StationKind::Surface => Some(st.position_world_m.z + self.params.surface_clearance_m),
+            StationKind::Tray => Some(st.position_world_m.z + self.model.slot.wall_height_m),
+            _ => None,
+        };
+        let tcp = pose_world_part * self.model.grasps[g].pose_part_tcp;
+        let approach = retreat(&tcp, self.params.approach_m);
+        if let Some(floor) = floor {
+            if self.model.gripper_lowest_z(g, pose_world_part) < floor {
+                return None;
+            }
+            // Coming down from the approach pose keeps the gripper above the floor too: the approach
+            // pose must not be below the grasp pose.
+            if approach.translation.vector.z < tcp.translation.vector.z - 1e-9 {
+                return None;
+            }
+        }
+        let mount = &self.layout.arms[arm];
+        let q = mount.ik_world(&tcp)?;
+        let local = mount.pose_world_base.inverse() * approach;
+        let q_approach = mount.params.ik_nearest(&local, &q)?;
+        Some(Node {
+            arm,
+            state,
+            grasp: g,
+            q,
+            q_approach,
+        })
+    }
+
+    fn handover_edge(&self, pose_world_part: &Isometry3<f64>, a: u32, b: u32) -> Option<HandoverEdge> {
+        let (na, nb) = (&self.nodes[a as usize], &self.nodes[b as usize]);
+        let (ga, gb) = (&self.model.grasps[na.grasp], &self.model.grasps[nb.grasp]);
+        let gripper = &self.model.gripper;
+        let ta = pose_world_part * ga.pose_part_tcp;
+        let tb = pose_world_part * gb.pose_part_tcp;
+        // Both hold the part (giver closed on it, receiver open around it, then closing), and the
+        // receiver comes in along its approach path.
+        if grippers_collide(gripper, &ta, ga.width_m, &tb, gb.opening_m)
+            || grippers_collide(gripper, &ta, ga.width_m, &retreat(&tb, self.params.approach_m), gb.opening_m)
+        {
+            return None;
+        }
+        let (xa, xb) = (ga.axis_part(), gb.axis_part());
+        let cross = xa.cross(&xb);
+        Some(HandoverEdge {
+            to: b,
+            axes_cos: xa.dot(&xb).abs(),
+            cross_axis_part: cross.try_normalize(1e-6).unwrap_or_else(Vector3::zeros),
+        })
+    }
+
+    /// Key of node `id`.
+    pub fn key(&self, id: u32) -> NodeKey {
+        let n = &self.nodes[id as usize];
+        (n.arm, n.state, n.grasp)
+    }
+
+    /// Marks the edge between two nodes invalid (a motion along it failed).
+    pub fn invalidate(&mut self, from: NodeKey, to: NodeKey) {
+        self.invalid.insert((from, to));
+    }
+
+    /// Number of stored handover edges.
+    pub fn handover_edge_count(&self) -> usize {
+        self.handovers.iter().map(Vec::len).sum()
+    }
+}

@@ -1,0 +1,394 @@
+//! Shortest regrasp sequences on the graph, with the paper's robustness rule as a switch, and lazy
+//! re-validation of edges whose motion fails.
+//!
+//! Cost: `regrasp_cost` per regrasp (handover or surface regrasp) plus `motion_cost_per_s` times the
+//! slowest-joint travel time of each move, so the fewest regrasps win and motion breaks ties (the
+//! paper's "smallest number of regrasps").
+//!
+//! Robustness rule (Sec. IV-B): every handover must use perpendicular closing axes (within
+//! `perpendicular_tol_rad`), and the plan must contain two perpendicular handovers whose cross axes
+//! (a_giver x a_receiver, the one translation such a handover leaves free) are at least
+//! `min_cross_angle_rad` apart. The search runs over labels (node, stage, first cross axis):
+//! stage 0 before any handover, 1 after one (remembering its cross axis), 2 once a second handover
+//! with a non-parallel cross axis followed. Putting the part down on a surface resets the stage to 0.
+//! With the rule on, only stage-2 labels reach the goal.
+
+use super::graph::{NodeKey, RegraspGraph, StateKind};
+use crate::arm::cell::StationKind;
+use crate::arm::Joints;
+use nalgebra::{Isometry3, Vector3};
+use std::cmp::Ordering;
+use std::collections::{BinaryHeap, HashMap};
+
+/// Search options.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SearchOptions {
+    /// Enforce the two non-parallel perpendicular handovers.
+    pub robust: bool,
+    /// Allow putting the part down on the surface and regrasping it.
+    pub allow_surface_regrasp: bool,
+    /// Tolerance on perpendicular closing axes, rad.
+    pub perpendicular_tol_rad: f64,
+    /// Smallest angle between the two handovers' cross axes, rad.
+    pub min_cross_angle_rad: f64,
+    /// Cost of one regrasp.
+    pub regrasp_cost: f64,
+    /// Cost per second of slowest-joint travel.
+    pub motion_cost_per_s: f64,
+}
+
+impl Default for SearchOptions {
+    /// Rule on, surface regrasps allowed, 10 deg perpendicular tolerance, cross axes >= 60 deg apart.
+    fn default() -> Self {
+        SearchOptions {
+            robust: true,
+            allow_surface_regrasp: true,
+            perpendicular_tol_rad: 10f64.to_radians(),
+            min_cross_angle_rad: 60f64.to_radians(),
+            regrasp_cost: 1.0,
+            motion_cost_per_s: 0.05,
+        }
+    }
+}
+
+/// What a step does.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StepKind {
+    /// Pick the part up from the start pose.
+    Pick,
+    /// Carry the part with the same grasp to another state.
+    Transfer,
+    /// Put the part down on the surface and pick it up with another grasp.
+    SurfaceRegrasp,
+    /// Hand the part to another arm.
+    Handover {
+        /// |a_giver . a_receiver| of the closing axes.
+        axes_cos: f64,
+        /// Cross axis in the part frame.
+        cross_axis_part: Vector3<f64>,
+    },
+}
+
+/// A node of a plan, copied out of the graph (a start node has `state == usize::MAX`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanNode {
+    /// Arm.
+    pub arm: usize,
+    /// State index, or `usize::MAX` for the start pose.
+    pub state: usize,
+    /// Grasp index.
+    pub grasp: usize,
+    /// Part pose in the world.
+    pub pose_world_part: Isometry3<f64>,
+    /// Joints at the grasp.
+    pub q: Joints,
+    /// Joints at the approach pose.
+    pub q_approach: Joints,
+}
+
+impl PlanNode {
+    /// Identity of the node.
+    pub fn key(&self) -> NodeKey {
+        (self.arm, self.state, self.grasp)
+    }
+}
+
+/// A regrasp plan: nodes and the steps between consecutive nodes (`steps[i]` leads to `nodes[i]`;
+/// `steps[0]` is the pick at the start).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// Visited nodes.
+    pub nodes: Vec<PlanNode>,
+    /// Step into each node.
+    pub steps: Vec<StepKind>,
+    /// Search cost.
+    pub cost: f64,
+}
+
+impl Plan {
+    /// Number of handovers.
+    pub fn handovers(&self) -> usize {
+        self.steps.iter().filter(|s| matches!(s, StepKind::Handover { .. })).count()
+    }
+    /// Number of surface regrasps.
+    pub fn surface_regrasps(&self) -> usize {
+        self.steps.iter().filter(|s| matches!(s, StepKind::SurfaceRegrasp)).count()
+    }
+}
+
+/// Why no plan was found.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SearchError {
+    /// No grasp is feasible at the start pose.
+    #[error("no feasible grasp of the part at its start pose on the isolation surface")]
+    NoStartGrasp,
+    /// The graph has no path from the start to the tray.
+    #[error("no regrasp sequence reaches the tray{}", if *.robust { " with two non-parallel perpendicular handovers" } else { "" })]
+    NoPath {
+        /// Whether the robustness rule was on.
+        robust: bool,
+    },
+    /// Re-validation kept failing.
+    #[error("gave up after {0} plans whose motions failed validation")]
+    ValidationExhausted(usize),
+}
+
+#[derive(Clone)]
+struct Label {
+    node: usize, // index into the node table (graph nodes, then start nodes)
+    stage: u8,
+    axis: Vector3<f64>,
+    cost: f64,
+    parent: Option<usize>,
+    step: StepKind,
+}
+
+#[derive(PartialEq)]
+struct Entry(f64, usize);
+impl Eq for Entry {}
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Entry {
+    fn cmp(&self, o: &Self) -> Ordering {
+        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
+    }
+}
+
+/// Direction bin of a unit axis up to sign (10 deg cells in polar angle and azimuth).
+fn axis_bin(a: &Vector3<f64>) -> u16 {
+    let a = if a.z < 0.0 || (a.z == 0.0 && (a.y < 0.0 || (a.y == 0.0 && a.x < 0.0))) { -a } else { *a };
+    let theta = a.z.clamp(-1.0, 1.0).acos(); // 0..pi/2
+    let phi = a.y.atan2(a.x) + std::f64::consts::PI; // 0..2pi
+    let t = (theta.to_degrees() / 10.0) as u16;
+    let p = (phi.to_degrees() / 10.0) as u16;
+    t * 40 + p
+}
+
+impl RegraspGraph {
+    /// Start nodes for the part resting at `pose_world_part` on the isolation surface.
+    pub fn start_nodes(&self, pose_world_part: &Isometry3<f64>) -> Vec<super::graph::Node> {
+        let Some(surface) = self.layout.station_of(StationKind::Surface) else {
+            return Vec::new();
+        };
+        let mut out = Vec::new();
+        for &arm in &self.arms {
+            if !self.layout.serves(arm, surface) {
+                continue;
+            }
+            for g in 0..self.model.grasps.len() {
+                if let Some(n) = self.make_node(arm, usize::MAX, g, pose_world_part) {
+                    out.push(n);
+                }
+            }
+        }
+        out
+    }
+
+    /// Shortest plan from the part resting at `pose_world_part` (on the isolation surface) to the tray.
+    pub fn plan(&self, pose_world_part: &Isometry3<f64>, opts: &SearchOptions) -> Result<Plan, SearchError> {
+        let starts = self.start_nodes(pose_world_part);
+        if starts.is_empty() {
+            return Err(SearchError::NoStartGrasp);
+        }
+        let n_graph = self.nodes.len();
+        let node = |i: usize| if i < n_graph { &self.nodes[i] } else { &starts[i - n_graph] };
+        let pose_of = |i: usize| {
+            let n = node(i);
+            if n.state == usize::MAX {
+                *pose_world_part
+            } else {
+                self.states[n.state].pose_world_part
+            }
+        };
+        let key_of = |i: usize| {
+            let n = node(i);
+            (n.arm, n.state, n.grasp)
+        };
+        let n_grasps = self.model.grasps.len();
+        let sin_perp = opts.perpendicular_tol_rad.sin();
+        let cos_cross = opts.min_cross_angle_rad.cos();
+        let mut labels: Vec<Label> = Vec::new();
+        let mut best: HashMap<(usize, u8, u16), f64> = HashMap::new();
+        let mut heap = BinaryHeap::new();
+        let mut push = |labels: &mut Vec<Label>, heap: &mut BinaryHeap<Entry>, l: Label| {
+            let key = (l.node, l.stage, if l.stage == 1 { axis_bin(&l.axis) } else { 0 });
+            if best.get(&key).is_some_and(|&c| c <= l.cost) {
+                return;
+            }
+            best.insert(key, l.cost);
+            heap.push(Entry(l.cost, labels.len()));
+            labels.push(l);
+        };
+        for (k, s) in starts.iter().enumerate() {
+            let mount = &self.layout.arms[s.arm];
+            let cost = opts.motion_cost_per_s * mount.params.travel_s(&mount.home, &s.q);
+            push(
+                &mut labels,
+                &mut heap,
+                Label {
+                    node: n_graph + k,
+                    stage: 0,
+                    axis: Vector3::zeros(),
+                    cost,
+                    parent: None,
+                    step: StepKind::Pick,
+                },
+            );
+        }
+        let is_surface = |i: usize| {
+            let n = node(i);
+            n.state == usize::MAX || matches!(self.states[n.state].kind, StateKind::Surface { .. })
+        };
+        while let Some(Entry(cost, li)) = heap.pop() {
+            let l = labels[li].clone();
+            if cost > l.cost {
+                continue;
+            }
+            let n = node(l.node);
+            if n.state != usize::MAX && matches!(self.states[n.state].kind, StateKind::Tray { .. }) {
+                if opts.robust && l.stage != 2 {
+                    continue;
+                }
+                return Ok(self.reconstruct(&labels, li, &starts, pose_world_part));
+            }
+            let mount = &self.layout.arms[n.arm];
+            let from_key = key_of(l.node);
+            let mut relax = |labels: &mut Vec<Label>, heap: &mut BinaryHeap<Entry>, to: usize, extra: f64, stage: u8, axis: Vector3<f64>, step: StepKind| {
+                if self.invalid.contains(&(from_key, key_of(to))) {
+                    return;
+                }
+                let motion = mount.params.travel_s(&n.q, &node(to).q);
+                push(labels, heap, Label {
+                    node: to,
+                    stage,
+                    axis,
+                    cost: l.cost + extra + opts.motion_cost_per_s * motion,
+                    parent: Some(li),
+                    step,
+                });
+            };
+            // Transfers with the same grasp.
+            for &m in &self.arm_grasp_nodes[n.arm * n_grasps + n.grasp] {
+                let m = m as usize;
+                if m == l.node {
+                    continue;
+                }
+                let to_surface = matches!(self.states[self.nodes[m].state].kind, StateKind::Surface { .. });
+                if to_surface && !opts.allow_surface_regrasp {
+                    continue;
+                }
+                let stage = if to_surface { 0 } else { l.stage };
+                relax(&mut labels, &mut heap, m, 0.0, stage, l.axis, StepKind::Transfer);
+            }
+            // Surface regrasp: only right after the part was put down (or at the start).
+            if opts.allow_surface_regrasp && is_surface(l.node) && matches!(l.step, StepKind::Transfer | StepKind::Pick) {
+                let same_state: Vec<usize> = if n.state == usize::MAX {
+                    (n_graph..n_graph + starts.len()).collect()
+                } else {
+                    self.state_nodes[n.state].iter().map(|&i| i as usize).collect()
+                };
+                for m in same_state {
+                    if m != l.node && node(m).arm == n.arm && !(n.state == usize::MAX && l.parent.is_none()) {
+                        relax(&mut labels, &mut heap, m, opts.regrasp_cost, 0, Vector3::zeros(), StepKind::SurfaceRegrasp);
+                    }
+                }
+            }
+            // Handovers.
+            if l.node < n_graph {
+                for e in &self.handovers[l.node] {
+                    let step = StepKind::Handover {
+                        axes_cos: e.axes_cos,
+                        cross_axis_part: e.cross_axis_part,
+                    };
+                    let (stage, axis) = if opts.robust {
+                        if e.axes_cos > sin_perp {
+                            continue;
+                        }
+                        match l.stage {
+                            0 => (1, e.cross_axis_part),
+                            1 if e.cross_axis_part.dot(&l.axis).abs() <= cos_cross => (2, e.cross_axis_part),
+                            1 => (1, e.cross_axis_part),
+                            _ => (2, e.cross_axis_part),
+                        }
+                    } else {
+                        (l.stage, l.axis)
+                    };
+                    relax(&mut labels, &mut heap, e.to as usize, opts.regrasp_cost, stage, axis, step);
+                }
+            }
+            let _ = pose_of;
+        }
+        Err(SearchError::NoPath { robust: opts.robust })
+    }
+
+    fn reconstruct(&self, labels: &[Label], mut li: usize, starts: &[super::graph::Node], start_pose: &Isometry3<f64>) -> Plan {
+        let cost = labels[li].cost;
+        let mut nodes = Vec::new();
+        let mut steps = Vec::new();
+        loop {
+            let l = &labels[li];
+            let n = if l.node < self.nodes.len() { &self.nodes[l.node] } else { &starts[l.node - self.nodes.len()] };
+            nodes.push(PlanNode {
+                arm: n.arm,
+                state: n.state,
+                grasp: n.grasp,
+                pose_world_part: if n.state == usize::MAX { *start_pose } else { self.states[n.state].pose_world_part },
+                q: n.q,
+                q_approach: n.q_approach,
+            });
+            steps.push(l.step);
+            match l.parent {
+                Some(p) => li = p,
+                None => break,
+            }
+        }
+        nodes.reverse();
+        steps.reverse();
+        Plan { nodes, steps, cost }
+    }
+
+    /// Plans, validates every step with `motion_ok(from, to)`, and on a failure marks that edge
+    /// invalid and plans again (lazy re-validation), at most `max_attempts` times. Returns the plan
+    /// and the number of plans that failed validation.
+    pub fn plan_validated(
+        &mut self,
+        pose_world_part: &Isometry3<f64>,
+        opts: &SearchOptions,
+        max_attempts: usize,
+        motion_ok: &mut dyn FnMut(&RegraspGraph, &PlanNode, &PlanNode) -> bool,
+    ) -> Result<(Plan, usize), SearchError> {
+        for attempt in 0..max_attempts {
+            let plan = self.plan(pose_world_part, opts)?;
+            let bad = plan
+                .nodes
+                .windows(2)
+                .find(|w| !motion_ok(self, &w[0], &w[1]))
+                .map(|w| (w[0].key(), w[1].key()));
+            match bad {
+                None => return Ok((plan, attempt)),
+                Some((a, b)) => self.invalidate(a, b),
+            }
+        }
+        Err(SearchError::ValidationExhausted(max_attempts))
+    }
+
+    /// The default motion check: the move between the approach poses of two consecutive nodes of
+    /// the same arm, timed as a joint move, keeps the gripper and the held part above the surfaces
+    /// (world z >= 0). Handovers (different arms) move only along the approach axis and pass.
+    pub fn motion_clear_of_surfaces(&self, a: &PlanNode, b: &PlanNode) -> bool {
+        if a.arm != b.arm {
+            return true;
+        }
+        let mount = &self.layout.arms[a.arm];
+        let mv = crate::arm::JointMove::plan(&mount.params, &a.q_approach, &b.q_approach, 1.0);
+        let g = &self.model.grasps[a.grasp];
+        let inv = g.pose_part_tcp.inverse();
+        let mut points: Vec<nalgebra::Point3<f64>> = self.model.hull_part_m.iter().map(|p| inv * p).collect();
+        points.extend(self.model.grasp_corners_part[a.grasp].iter().map(|p| inv * p));
+        crate::arm::cell::lowest_point_along(mount, &mv, &points, 16) >= -1.0e-3
+    }
+}
