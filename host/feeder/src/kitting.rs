@@ -20,13 +20,13 @@ pub struct TraySlot {
     pub offset_m: Vector2<f64>,
     /// Lateral play of the pins and pocket, m.
     pub clearance_m: f64,
-    /// Height of the pocket walls above the tray bottom, m.
+    /// Lowest height of the jaws above the pocket floor, m.
     pub wall_height_m: f64,
 }
 
 impl TraySlot {
     /// The default slot: the accepted placement with the largest margin, yaw 0, 1 mm clearance,
-    /// 2 mm walls. `None` when no placement is accepted.
+    /// jaws down to 0.5 mm above the floor. `None` when no placement is accepted.
     pub fn default_for(placements: &[Placement]) -> Option<TraySlot> {
         let (i, _) = placements
             .iter()
@@ -38,7 +38,7 @@ impl TraySlot {
             yaw_rad: 0.0,
             offset_m: Vector2::zeros(),
             clearance_m: 1.0e-3,
-            wall_height_m: 2.0e-3,
+            wall_height_m: 0.5e-3,
         })
     }
 

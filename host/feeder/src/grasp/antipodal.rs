@@ -181,6 +181,45 @@ struct ContactPair {
     alignment: f64,
 }
 
+/// Chooses up to `max_contact_pairs` contact pairs, spread over closing-axis directions: pairs are
+/// grouped by axis (within `dedup_angle_rad`), near-duplicates in position are dropped, and the
+/// groups are visited round-robin (best aligned first), so that a part with three face pairs gets all
+/// three axes — which the perpendicular handovers need.
+fn diverse_pairs(pairs: Vec<ContactPair>, params: &GraspParams) -> Vec<ContactPair> {
+    let cos_dedup = params.dedup_angle_rad.cos();
+    let mut groups: Vec<Vec<ContactPair>> = Vec::new();
+    for c in pairs {
+        match groups.iter_mut().find(|g| g[0].axis.dot(&c.axis).abs() > cos_dedup) {
+            Some(g) => {
+                if !g.iter().any(|k| (k.centre - c.centre).norm() < params.dedup_distance_m) {
+                    g.push(c);
+                }
+            }
+            None => groups.push(vec![c]),
+        }
+    }
+    let mut kept = Vec::new();
+    let mut round = 0;
+    while kept.len() < params.max_contact_pairs && groups.iter().any(|g| g.len() > round) {
+        for g in &mut groups {
+            if kept.len() < params.max_contact_pairs && g.len() > round {
+                let c = std::mem::replace(
+                    &mut g[round],
+                    ContactPair {
+                        centre: Point3::origin(),
+                        axis: Vector3::zeros(),
+                        width: 0.0,
+                        alignment: 0.0,
+                    },
+                );
+                kept.push(c);
+            }
+        }
+        round += 1;
+    }
+    kept
+}
+
 /// Samples the antipodal, collision-free grasps of `part` for `gripper`.
 pub fn sample_grasps(part: &Part, gripper: &Gripper, params: &GraspParams) -> Result<Vec<Grasp>, GraspError> {
     let check = |name, value: f64, ok: bool, expected| {
@@ -254,19 +293,7 @@ pub fn sample_grasps(part: &Part, gripper: &Gripper, params: &GraspParams) -> Re
         });
     }
     pairs.sort_by(|a, b| b.alignment.total_cmp(&a.alignment));
-    let cos_dedup = params.dedup_angle_rad.cos();
-    let mut kept: Vec<ContactPair> = Vec::new();
-    for c in pairs {
-        if kept.len() >= params.max_contact_pairs {
-            break;
-        }
-        let dup = kept.iter().any(|k| {
-            (k.centre - c.centre).norm() < params.dedup_distance_m && k.axis.dot(&c.axis).abs() > cos_dedup
-        });
-        if !dup {
-            kept.push(c);
-        }
-    }
+    let kept = diverse_pairs(pairs, params);
     let steps = (std::f64::consts::TAU / params.rotation_step_rad).round().max(1.0) as usize;
     let mut grasps = Vec::new();
     for (ci, c) in kept.iter().enumerate() {

@@ -40,7 +40,7 @@ impl Default for Gripper {
             finger_thickness_m: 0.004,
             finger_width_m: 0.012,
             finger_length_m: 0.04,
-            tip_beyond_contact_m: 0.006,
+            tip_beyond_contact_m: 0.001,
             palm_half_m: Vector3::new(0.02, 0.04, 0.015),
             min_patch_m: 0.002,
         }

@@ -41,13 +41,13 @@ pub struct GraphParams {
 }
 
 impl Default for GraphParams {
-    /// 8 yaws, 6 regrasp placements, 30 mm approach, 1 mm clearance.
+    /// 8 yaws, 6 regrasp placements, 30 mm approach, 0.5 mm clearance.
     fn default() -> Self {
         GraphParams {
             yaw_steps: 8,
             max_surface_placements: 6,
             approach_m: 0.03,
-            surface_clearance_m: 1.0e-3,
+            surface_clearance_m: 0.5e-3,
             grasp: GraspParams::default(),
         }
     }
@@ -250,6 +250,10 @@ pub struct RegraspGraph {
     pub arm_grasp_nodes: Vec<Vec<u32>>,
     /// Outgoing handover edges per node.
     pub handovers: Vec<Vec<HandoverEdge>>,
+    /// `handover_clear[i * n + j]`: the gripper of grasp i (closed) and of grasp j (open, and along its
+    /// approach) do not collide when both hold the part. It does not depend on where the part is, so
+    /// it is computed once per graph.
+    pub handover_clear: Vec<bool>,
     /// Edges found invalid by motion validation (lazy re-validation), as node keys.
     pub invalid: HashSet<(NodeKey, NodeKey)>,
 }
@@ -342,8 +346,10 @@ impl RegraspGraph {
             nodes: Vec::new(),
             arm_grasp_nodes: Vec::new(),
             handovers: Vec::new(),
+            handover_clear: Vec::new(),
             invalid: HashSet::new(),
         };
+        graph.handover_clear = graph.handover_clearance();
         graph.arm_grasp_nodes = vec![Vec::new(); graph.layout.arms.len() * n_grasps];
         for s in 0..graph.states.len() {
             let station = graph.station(s);
@@ -368,11 +374,10 @@ impl RegraspGraph {
                 if graph.station(s) != station {
                     continue;
                 }
-                let pose = graph.states[s].pose_world_part;
                 let ids = graph.state_nodes[s].clone();
                 for &a in ids.iter().filter(|&&i| graph.nodes[i as usize].arm == giver) {
                     for &b in ids.iter().filter(|&&i| graph.nodes[i as usize].arm == receiver) {
-                        if let Some(e) = graph.handover_edge(&pose, a, b) {
+                        if let Some(e) = graph.handover_edge(a, b) {
                             graph.handovers[a as usize].push(e);
                         }
                     }
@@ -430,19 +435,28 @@ impl RegraspGraph {
         })
     }
 
-    fn handover_edge(&self, pose_world_part: &Isometry3<f64>, a: u32, b: u32) -> Option<HandoverEdge> {
-        let (na, nb) = (&self.nodes[a as usize], &self.nodes[b as usize]);
-        let (ga, gb) = (&self.model.grasps[na.grasp], &self.model.grasps[nb.grasp]);
+    fn handover_clearance(&self) -> Vec<bool> {
+        let grasps = &self.model.grasps;
         let gripper = &self.model.gripper;
-        let ta = pose_world_part * ga.pose_part_tcp;
-        let tb = pose_world_part * gb.pose_part_tcp;
-        // Both hold the part (giver closed on it, receiver open around it, then closing), and the
-        // receiver comes in along its approach path.
-        if grippers_collide(gripper, &ta, ga.width_m, &tb, gb.opening_m)
-            || grippers_collide(gripper, &ta, ga.width_m, &retreat(&tb, self.params.approach_m), gb.opening_m)
-        {
+        let n = grasps.len();
+        let mut clear = vec![false; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                let (gi, gj) = (&grasps[i], &grasps[j]);
+                let (ti, tj) = (gi.pose_part_tcp, gj.pose_part_tcp);
+                clear[i * n + j] = !grippers_collide(gripper, &ti, gi.width_m, &tj, gj.opening_m)
+                    && !grippers_collide(gripper, &ti, gi.width_m, &retreat(&tj, self.params.approach_m), gj.opening_m);
+            }
+        }
+        clear
+    }
+
+    fn handover_edge(&self, a: u32, b: u32) -> Option<HandoverEdge> {
+        let (na, nb) = (&self.nodes[a as usize], &self.nodes[b as usize]);
+        if !self.handover_clear[na.grasp * self.model.grasps.len() + nb.grasp] {
             return None;
         }
+        let (ga, gb) = (&self.model.grasps[na.grasp], &self.model.grasps[nb.grasp]);
         let (xa, xb) = (ga.axis_part(), gb.axis_part());
         let cross = xa.cross(&xb);
         Some(HandoverEdge {

@@ -18,7 +18,7 @@ use crate::arm::cell::StationKind;
 use crate::arm::Joints;
 use nalgebra::{Isometry3, Vector3};
 use std::cmp::Ordering;
-use std::collections::{BinaryHeap, HashMap};
+use std::collections::BinaryHeap;
 
 /// Search options.
 #[derive(Debug, Clone, PartialEq)]
@@ -35,10 +35,15 @@ pub struct SearchOptions {
     pub regrasp_cost: f64,
     /// Cost per second of slowest-joint travel.
     pub motion_cost_per_s: f64,
+    /// Weight w of the heuristic (f = g + w h). 1 gives the optimum; w > 1 finds a plan within a
+    /// factor w of it much faster, and still with the fewest regrasps while
+    /// (w - 1) (regrasps) + w (motion cost) < 1.
+    pub heuristic_weight: f64,
 }
 
 impl Default for SearchOptions {
-    /// Rule on, surface regrasps allowed, 10 deg perpendicular tolerance, cross axes >= 60 deg apart.
+    /// Rule on, surface regrasps allowed, 10 deg perpendicular tolerance, cross axes >= 60 deg apart,
+    /// heuristic weight 1.2.
     fn default() -> Self {
         SearchOptions {
             robust: true,
@@ -47,6 +52,7 @@ impl Default for SearchOptions {
             min_cross_angle_rad: 60f64.to_radians(),
             regrasp_cost: 1.0,
             motion_cost_per_s: 0.05,
+            heuristic_weight: 1.2,
         }
     }
 }
@@ -158,6 +164,34 @@ impl Ord for Entry {
     }
 }
 
+/// Best cost found per (node, stage), and per cross-axis bin in stage 1.
+struct Best {
+    stage0: Vec<f64>,
+    stage1: Vec<Vec<(u16, f64)>>,
+    stage2: Vec<f64>,
+}
+
+impl Best {
+    fn slot(&mut self, l: &Label) -> &mut f64 {
+        match l.stage {
+            0 => &mut self.stage0[l.node],
+            2 => &mut self.stage2[l.node],
+            _ => {
+                let bin = axis_bin(&l.axis);
+                let v = &mut self.stage1[l.node];
+                let i = match v.iter().position(|e| e.0 == bin) {
+                    Some(i) => i,
+                    None => {
+                        v.push((bin, f64::INFINITY));
+                        v.len() - 1
+                    }
+                };
+                &mut v[i].1
+            }
+        }
+    }
+}
+
 /// Direction bin of a unit axis up to sign (10 deg cells in polar angle and azimuth).
 fn axis_bin(a: &Vector3<f64>) -> u16 {
     let a = if a.z < 0.0 || (a.z == 0.0 && (a.y < 0.0 || (a.y == 0.0 && a.x < 0.0))) { -a } else { *a };
@@ -188,45 +222,74 @@ impl RegraspGraph {
         out
     }
 
-    /// Shortest plan from the part resting at `pose_world_part` (on the isolation surface) to the tray.
+    /// Fewest handovers from each arm to an arm that works at the tray (usize::MAX if none).
+    pub fn handovers_to_tray(&self) -> Vec<usize> {
+        let n = self.layout.arms.len();
+        let mut d = vec![usize::MAX; n];
+        let mut frontier: Vec<usize> = (0..n)
+            .filter(|&a| self.states.iter().enumerate().any(|(s, st)| {
+                matches!(st.kind, StateKind::Tray { .. }) && self.layout.serves(a, self.station(s))
+            }))
+            .collect();
+        for &a in &frontier {
+            d[a] = 0;
+        }
+        while let Some(a) = frontier.pop() {
+            for &(_, giver, receiver) in &self.layout.handovers {
+                if receiver == a && d[giver] > d[a] + 1 {
+                    d[giver] = d[a] + 1;
+                    frontier.insert(0, giver);
+                }
+            }
+        }
+        d
+    }
+
+    /// Shortest plan from the part resting at `pose_world_part` (on the isolation surface) to the tray:
+    /// Weighted A* over labels (module doc) with the admissible, consistent heuristic
+    /// h = regrasp_cost * max(handovers the arm is away from the tray, handovers the rule still needs).
     pub fn plan(&self, pose_world_part: &Isometry3<f64>, opts: &SearchOptions) -> Result<Plan, SearchError> {
         let starts = self.start_nodes(pose_world_part);
         if starts.is_empty() {
             return Err(SearchError::NoStartGrasp);
         }
         let n_graph = self.nodes.len();
+        let n_all = n_graph + starts.len();
         let node = |i: usize| if i < n_graph { &self.nodes[i] } else { &starts[i - n_graph] };
-        let pose_of = |i: usize| {
-            let n = node(i);
-            if n.state == usize::MAX {
-                *pose_world_part
-            } else {
-                self.states[n.state].pose_world_part
-            }
-        };
         let key_of = |i: usize| {
             let n = node(i);
             (n.arm, n.state, n.grasp)
+        };
+        let to_tray = self.handovers_to_tray();
+        let h = |arm: usize, stage: u8| {
+            let rule = if opts.robust { 2 - stage.min(2) as usize } else { 0 };
+            opts.regrasp_cost * to_tray[arm].max(rule) as f64
         };
         let n_grasps = self.model.grasps.len();
         let sin_perp = opts.perpendicular_tol_rad.sin();
         let cos_cross = opts.min_cross_angle_rad.cos();
         let mut labels: Vec<Label> = Vec::new();
-        let mut best: HashMap<(usize, u8, u16), f64> = HashMap::new();
+        let mut best = Best {
+            stage0: vec![f64::INFINITY; n_all],
+            stage1: vec![Vec::new(); n_all],
+            stage2: vec![f64::INFINITY; n_all],
+        };
         let mut heap = BinaryHeap::new();
-        let mut push = |labels: &mut Vec<Label>, heap: &mut BinaryHeap<Entry>, l: Label| {
-            let key = (l.node, l.stage, if l.stage == 1 { axis_bin(&l.axis) } else { 0 });
-            if best.get(&key).is_some_and(|&c| c <= l.cost) {
+        let push = |best: &mut Best, labels: &mut Vec<Label>, heap: &mut BinaryHeap<Entry>, l: Label| {
+            let slot = best.slot(&l);
+            if *slot <= l.cost {
                 return;
             }
-            best.insert(key, l.cost);
-            heap.push(Entry(l.cost, labels.len()));
+            *slot = l.cost;
+            let f = l.cost + opts.heuristic_weight * h(node(l.node).arm, l.stage);
+            heap.push(Entry(f, labels.len()));
             labels.push(l);
         };
         for (k, s) in starts.iter().enumerate() {
             let mount = &self.layout.arms[s.arm];
             let cost = opts.motion_cost_per_s * mount.params.travel_s(&mount.home, &s.q);
             push(
+                &mut best,
                 &mut labels,
                 &mut heap,
                 Label {
@@ -243,9 +306,9 @@ impl RegraspGraph {
             let n = node(i);
             n.state == usize::MAX || matches!(self.states[n.state].kind, StateKind::Surface { .. })
         };
-        while let Some(Entry(cost, li)) = heap.pop() {
+        while let Some(Entry(_, li)) = heap.pop() {
             let l = labels[li].clone();
-            if cost > l.cost {
+            if l.cost > *best.slot(&l) {
                 continue;
             }
             let n = node(l.node);
@@ -257,24 +320,42 @@ impl RegraspGraph {
             }
             let mount = &self.layout.arms[n.arm];
             let from_key = key_of(l.node);
-            let mut relax = |labels: &mut Vec<Label>, heap: &mut BinaryHeap<Entry>, to: usize, extra: f64, stage: u8, axis: Vector3<f64>, step: StepKind| {
-                if self.invalid.contains(&(from_key, key_of(to))) {
+            let relax = |best: &mut Best,
+                         labels: &mut Vec<Label>,
+                             heap: &mut BinaryHeap<Entry>,
+                             to: usize,
+                             extra: f64,
+                             stage: u8,
+                             axis: Vector3<f64>,
+                             step: StepKind| {
+                if !self.invalid.is_empty() && self.invalid.contains(&(from_key, key_of(to))) {
                     return;
                 }
-                let motion = mount.params.travel_s(&n.q, &node(to).q);
-                push(labels, heap, Label {
-                    node: to,
-                    stage,
-                    axis,
-                    cost: l.cost + extra + opts.motion_cost_per_s * motion,
-                    parent: Some(li),
-                    step,
-                });
+                let next = node(to);
+                let motion = if next.arm == n.arm {
+                    mount.params.travel_s(&n.q, &next.q)
+                } else {
+                    let receiver = &self.layout.arms[next.arm];
+                    receiver.params.travel_s(&receiver.home, &next.q)
+                };
+                push(
+                    best,
+                    labels,
+                    heap,
+                    Label {
+                        node: to,
+                        stage,
+                        axis,
+                        cost: l.cost + extra + opts.motion_cost_per_s * motion,
+                        parent: Some(li),
+                        step,
+                    },
+                );
             };
             // Transfers with the same grasp.
             for &m in &self.arm_grasp_nodes[n.arm * n_grasps + n.grasp] {
                 let m = m as usize;
-                if m == l.node {
+                if m == l.node || (n.state != usize::MAX && self.station(self.nodes[m].state) == self.station(n.state)) {
                     continue;
                 }
                 let to_surface = matches!(self.states[self.nodes[m].state].kind, StateKind::Surface { .. });
@@ -282,18 +363,14 @@ impl RegraspGraph {
                     continue;
                 }
                 let stage = if to_surface { 0 } else { l.stage };
-                relax(&mut labels, &mut heap, m, 0.0, stage, l.axis, StepKind::Transfer);
+                relax(&mut best, &mut labels, &mut heap, m, 0.0, stage, l.axis, StepKind::Transfer);
             }
-            // Surface regrasp: only right after the part was put down (or at the start).
-            if opts.allow_surface_regrasp && is_surface(l.node) && matches!(l.step, StepKind::Transfer | StepKind::Pick) {
-                let same_state: Vec<usize> = if n.state == usize::MAX {
-                    (n_graph..n_graph + starts.len()).collect()
-                } else {
-                    self.state_nodes[n.state].iter().map(|&i| i as usize).collect()
-                };
-                for m in same_state {
-                    if m != l.node && node(m).arm == n.arm && !(n.state == usize::MAX && l.parent.is_none()) {
-                        relax(&mut labels, &mut heap, m, opts.regrasp_cost, 0, Vector3::zeros(), StepKind::SurfaceRegrasp);
+            // Surface regrasp: right after the part was put down on the surface.
+            if opts.allow_surface_regrasp && is_surface(l.node) && matches!(l.step, StepKind::Transfer) {
+                for &m in &self.state_nodes[n.state] {
+                    let m = m as usize;
+                    if m != l.node && self.nodes[m].arm == n.arm {
+                        relax(&mut best, &mut labels, &mut heap, m, opts.regrasp_cost, 0, Vector3::zeros(), StepKind::SurfaceRegrasp);
                     }
                 }
             }
@@ -317,10 +394,9 @@ impl RegraspGraph {
                     } else {
                         (l.stage, l.axis)
                     };
-                    relax(&mut labels, &mut heap, e.to as usize, opts.regrasp_cost, stage, axis, step);
+                    relax(&mut best, &mut labels, &mut heap, e.to as usize, opts.regrasp_cost, stage, axis, step);
                 }
             }
-            let _ = pose_of;
         }
         Err(SearchError::NoPath { robust: opts.robust })
     }
