@@ -15,3 +15,5 @@ pub mod arm;
 pub mod kitting;
 pub mod regrasp;
 pub mod uncertainty;
+pub mod pipeline;
+pub mod draw;

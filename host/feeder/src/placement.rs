@@ -83,7 +83,7 @@ struct Facet {
 
 /// Indices of the 2-D convex hull of `pts`, counter-clockwise (Andrew's monotone chain). parry's
 /// index-returning 2-D hull is private, and the facet code needs the indices to map back to 3-D.
-fn hull2_indices(pts: &[Vector2]) -> Vec<usize> {
+pub(crate) fn hull2_indices(pts: &[Vector2]) -> Vec<usize> {
     let mut idx: Vec<usize> = (0..pts.len()).collect();
     idx.sort_by(|&a, &b| pts[a].x.total_cmp(&pts[b].x).then(pts[a].y.total_cmp(&pts[b].y)));
     idx.dedup_by(|a, b| (pts[*a] - pts[*b]).length() < 1e-12);

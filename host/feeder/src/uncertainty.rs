@@ -419,3 +419,34 @@ mod tests {
         assert_relative_eq!(acc / n as f64, s[(0, 0)], max_relative = 0.05);
     }
 }
+
+/// Error traces of the same part kitted by the four-arm cell with the robustness rule (two
+/// non-parallel perpendicular handovers) and by a single arm that regrasps on the surface, both
+/// starting from placement `start` (chosen different from the tray placement, so the single arm has
+/// to regrasp). Returns (two-handover trace, single-arm trace).
+pub fn single_vs_two_handovers(
+    four_arm: &RegraspGraph,
+    single_arm: &RegraspGraph,
+    start: usize,
+    yaw_rad: f64,
+    noise: &NoiseModel,
+) -> Result<(Vec<TraceEntry>, Vec<TraceEntry>), crate::regrasp::SearchError> {
+    let pose = |g: &RegraspGraph| {
+        let s = g
+            .layout
+            .station_of(crate::arm::StationKind::Surface)
+            .map_or(Point3::origin(), |s| g.layout.stations[s].position_world_m);
+        nalgebra::Translation3::from(s.coords) * g.model.placements[start].pose_surface_part(0.0, 0.0, yaw_rad)
+    };
+    let robust = crate::regrasp::SearchOptions::default();
+    let two = four_arm.plan(&pose(four_arm), &robust)?;
+    let single_opts = crate::regrasp::SearchOptions {
+        robust: false,
+        ..robust
+    };
+    let one = single_arm.plan(&pose(single_arm), &single_opts)?;
+    Ok((
+        trace_plan(four_arm, &two, start, noise),
+        trace_plan(single_arm, &one, start, noise),
+    ))
+}
