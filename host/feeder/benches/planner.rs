@@ -2,8 +2,7 @@
 //! all eleven (target: under 5 s on one core), and query time per plan on a warm graph (target:
 //! under 5 ms), printed with the ratio to each target.
 
-use nalgebra::Translation3;
-use parts_feeder::arm::{CellLayout, StationKind};
+use parts_feeder::arm::CellLayout;
 use parts_feeder::grasp::{GraspParams, Gripper};
 use parts_feeder::regrasp::{GraphParams, PartModel, RegraspGraph, SearchOptions};
 use std::time::Instant;
@@ -49,19 +48,16 @@ fn main() {
     let mut all = Vec::new();
     let mut failures = 0;
     for g in &graphs {
-        let s = g.layout.station_of(StationKind::Surface).expect("surface");
-        let centre = g.layout.stations[s].position_world_m.coords;
         let mut times = Vec::new();
-        for (p, pl) in g.model.placements.iter().enumerate().filter(|(_, p)| p.accepted()) {
+        for p in (0..g.model.placements.len()).filter(|&p| g.model.placements[p].accepted()) {
             for k in 0..8 {
-                let pose = Translation3::from(centre) * pl.pose_surface_part(0.0, 0.0, 0.1 + k as f64 * 0.785);
+                let pose = g.surface_pose(p, 0.1 + k as f64 * 0.785).expect("placement");
                 let t = Instant::now();
                 let r = g.plan(&pose, &opts);
                 times.push(t.elapsed().as_secs_f64());
                 if r.is_err() {
                     failures += 1;
                 }
-                let _ = p;
             }
         }
         times.sort_by(f64::total_cmp);

@@ -423,30 +423,69 @@ mod tests {
 /// Error traces of the same part kitted by the four-arm cell with the robustness rule (two
 /// non-parallel perpendicular handovers) and by a single arm that regrasps on the surface, both
 /// starting from placement `start` (chosen different from the tray placement, so the single arm has
-/// to regrasp). Returns (two-handover trace, single-arm trace).
+/// to regrasp unless its wrist can turn the part over in the air).
 pub fn single_vs_two_handovers(
     four_arm: &RegraspGraph,
     single_arm: &RegraspGraph,
     start: usize,
     yaw_rad: f64,
     noise: &NoiseModel,
-) -> Result<(Vec<TraceEntry>, Vec<TraceEntry>), crate::regrasp::SearchError> {
-    let pose = |g: &RegraspGraph| {
-        let s = g
-            .layout
-            .station_of(crate::arm::StationKind::Surface)
-            .map_or(Point3::origin(), |s| g.layout.stations[s].position_world_m);
-        nalgebra::Translation3::from(s.coords) * g.model.placements[start].pose_surface_part(0.0, 0.0, yaw_rad)
-    };
+) -> Result<Comparison, crate::regrasp::SearchError> {
+    let pose = |g: &RegraspGraph| g.surface_pose(start, yaw_rad).ok_or(crate::regrasp::SearchError::NoStartGrasp);
     let robust = crate::regrasp::SearchOptions::default();
-    let two = four_arm.plan(&pose(four_arm), &robust)?;
+    let two = four_arm.plan(&pose(four_arm)?, &robust)?;
     let single_opts = crate::regrasp::SearchOptions {
         robust: false,
         ..robust
     };
-    let one = single_arm.plan(&pose(single_arm), &single_opts)?;
-    Ok((
-        trace_plan(four_arm, &two, start, noise),
-        trace_plan(single_arm, &one, start, noise),
-    ))
+    let one = single_arm.plan(&pose(single_arm)?, &single_opts)?;
+    Ok(Comparison {
+        two_handovers: trace_plan(four_arm, &two, start, noise),
+        single_arm: trace_plan(single_arm, &one, start, noise),
+        single_arm_regrasps: one.surface_regrasps(),
+    })
+}
+
+/// Kitting errors (m) of both plans of [`single_vs_two_handovers`] as the slip of a pick off the
+/// surface grows (translation `slips_m`, rotation scaled in proportion to the default): rows of
+/// (slip, two-handover error, single-arm error).
+pub fn slip_sweep(
+    four_arm: &RegraspGraph,
+    single_arm: &RegraspGraph,
+    start: usize,
+    yaw_rad: f64,
+    noise: &NoiseModel,
+    slips_m: &[f64],
+) -> Result<Vec<(f64, f64, f64)>, crate::regrasp::SearchError> {
+    slips_m
+        .iter()
+        .map(|&slip| {
+            let n = NoiseModel {
+                pick_slip_m: slip,
+                pick_slip_rad: noise.pick_slip_rad * slip / noise.pick_slip_m.max(1e-12),
+                ..noise.clone()
+            };
+            let (two, one) = single_vs_two_handovers(four_arm, single_arm, start, yaw_rad, &n)?.kitting_errors_m();
+            Ok((slip, two, one))
+        })
+        .collect()
+}
+
+/// Error traces of one start, kitted two ways ([`single_vs_two_handovers`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Comparison {
+    /// Four arms, two non-parallel perpendicular handovers.
+    pub two_handovers: Vec<TraceEntry>,
+    /// One arm, regrasping on the surface.
+    pub single_arm: Vec<TraceEntry>,
+    /// Surface regrasps in the single-arm plan.
+    pub single_arm_regrasps: usize,
+}
+
+impl Comparison {
+    /// Final (kitting) errors, m: (two handovers, single arm).
+    pub fn kitting_errors_m(&self) -> (f64, f64) {
+        let last = |t: &[TraceEntry]| t.last().map_or(f64::NAN, |e| e.error_2sigma_m);
+        (last(&self.two_handovers), last(&self.single_arm))
+    }
 }

@@ -1,9 +1,8 @@
 //! Regrasp planning end to end on one catalogue part: the robustness rule, lazy re-validation, and
 //! the pose-uncertainty claim of the paper (two perpendicular handovers reach the 1 mm kitting
-//! accuracy, a single arm regrasping on the surface does not).
+//! accuracy, a single arm that has to regrasp on the surface does not).
 
-use nalgebra::{Isometry3, Translation3};
-use parts_feeder::arm::{CellLayout, StationKind};
+use parts_feeder::arm::CellLayout;
 use parts_feeder::grasp::{GraspParams, Gripper};
 use parts_feeder::regrasp::{GraphParams, PartModel, RegraspGraph, SearchOptions, StepKind};
 use parts_feeder::uncertainty::{single_vs_two_handovers, NoiseModel};
@@ -20,10 +19,8 @@ fn four_arm() -> &'static RegraspGraph {
     G.get_or_init(|| graph(CellLayout::four_arm()))
 }
 
-fn start_pose(g: &RegraspGraph, placement: usize, yaw: f64) -> Isometry3<f64> {
-    let s = g.layout.station_of(StationKind::Surface).unwrap();
-    Translation3::from(g.layout.stations[s].position_world_m.coords)
-        * g.model.placements[placement].pose_surface_part(0.0, 0.0, yaw)
+fn start_pose(g: &RegraspGraph, placement: usize, yaw: f64) -> nalgebra::Isometry3<f64> {
+    g.surface_pose(placement, yaw).unwrap()
 }
 
 #[test]
@@ -108,13 +105,26 @@ fn two_perpendicular_handovers_reach_kitting_accuracy_and_a_single_arm_does_not(
     let noise = NoiseModel::default();
     let slot = four.model.slot.placement;
     let clearance = four.model.slot.clearance_m;
-    let mut compared = 0;
+    let slips: Vec<f64> = (0..=10).map(|i| i as f64 * 0.1e-3).collect();
+    let mut starts = 0;
     for start in (0..four.model.placements.len()).filter(|&i| i != slot && four.model.placements[i].accepted()) {
-        let (two, one) = single_vs_two_handovers(four, &single, start, 0.5, &noise).unwrap();
-        let (e2, e1) = (two.last().unwrap().error_2sigma_m, one.last().unwrap().error_2sigma_m);
-        assert!(e2 < clearance, "placement {start}: two handovers {e2}");
-        assert!(e1 > clearance, "placement {start}: single arm {e1}");
-        compared += 1;
+        let sweep = parts_feeder::uncertainty::slip_sweep(four, &single, start, 0.5, &noise, &slips).unwrap();
+        for &(slip, two, one) in &sweep {
+            // Two non-parallel perpendicular handovers remove the pick error whatever its size ...
+            assert!(two < clearance, "start {start}, slip {slip}: two handovers {two}");
+            if slip >= 0.2e-3 - 1e-12 {
+                assert!(two < one, "start {start}, slip {slip}: {two} >= {one}");
+            }
+            // ... a single arm carries it into the tray: beyond 1 mm once the slip reaches 0.6 mm.
+            if slip >= 0.6e-3 - 1e-12 {
+                assert!(one > clearance, "start {start}, slip {slip}: single arm {one}");
+            }
+        }
+        // The single arm's error grows with the slip; the two-handover error does not depend on it.
+        assert!(sweep.windows(2).all(|w| w[1].2 >= w[0].2 - 1e-12));
+        let (lo, hi) = sweep.iter().fold((f64::INFINITY, 0.0f64), |a, r| (a.0.min(r.1), a.1.max(r.1)));
+        assert!(hi - lo < 0.05e-3, "two-handover error varies {lo}..{hi}");
+        starts += 1;
     }
-    assert!(compared >= 2);
+    assert!(starts >= 2);
 }

@@ -4,7 +4,7 @@
 use anyhow::Context as _;
 use clap::Subcommand;
 use indicatif::{ProgressBar, ProgressStyle};
-use parts_feeder::arm::{CellLayout, StationKind};
+use parts_feeder::arm::CellLayout;
 use parts_feeder::grasp::{GraspParams, Gripper};
 use parts_feeder::mesh::LengthUnit;
 use parts_feeder::pipeline::{paper, report, simulate, PipelineParams};
@@ -180,12 +180,9 @@ fn plan(a: PlanArgs) -> anyhow::Result<()> {
     if !m.placements[start].accepted() {
         anyhow::bail!("placement #{start} is rejected (margin {:.3} < 0.1): the part would be re-isolated", m.placements[start].margin);
     }
-    let surface = graph
-        .layout
-        .station_of(StationKind::Surface)
-        .map(|s| graph.layout.stations[s].position_world_m)
-        .context("layout without isolation surface")?;
-    let pose = nalgebra::Translation3::from(surface.coords) * m.placements[start].pose_surface_part(0.0, 0.0, a.yaw_deg.to_radians());
+    let pose = graph
+        .surface_pose(start, a.yaw_deg.to_radians())
+        .context("the cell layout has no isolation surface")?;
     let opts = SearchOptions {
         robust: !a.no_robust,
         allow_surface_regrasp: !a.no_surface_regrasp,
@@ -278,18 +275,41 @@ fn simulate_cmd(a: SimulateArgs) -> anyhow::Result<()> {
     // Uncertainty figure: one part, four arms with the rule vs a single arm with surface regrasps.
     let demo = &graphs[names.iter().position(|n| n == "box_notched").unwrap_or(0)];
     let single = build_graph(demo.model.part.clone(), CellLayout::single_arm())?;
-    let start = (0..demo.model.placements.len())
-        .find(|&i| demo.model.placements[i].accepted() && i != demo.model.slot.placement)
-        .unwrap_or(0);
-    let (two, one) = single_vs_two_handovers(demo, &single, start, 0.5, &noise)?;
-    let last = |t: &[parts_feeder::uncertainty::TraceEntry]| t.last().map_or(f64::NAN, |e| e.error_2sigma_m);
-    report::plot_uncertainty(&a.out.join("uncertainty.svg"), &demo.model.part.name, &two, &one, demo.model.slot.clearance_m)?;
+    // Prefer a start the single arm can only handle with a surface regrasp.
+    let starts: Vec<usize> = (0..demo.model.placements.len())
+        .filter(|&i| demo.model.placements[i].accepted() && i != demo.model.slot.placement)
+        .collect();
+    let mut comparison = None;
+    for &s in &starts {
+        let c = single_vs_two_handovers(demo, &single, s, 0.5, &noise)?;
+        let regrasps = c.single_arm_regrasps;
+        comparison = Some((s, c));
+        if regrasps > 0 {
+            break;
+        }
+    }
+    let (demo_start, comparison) = comparison.context("the demo part has no second accepted placement")?;
+    let (two_err, one_err) = comparison.kitting_errors_m();
+    let slips: Vec<f64> = (0..=20).map(|i| i as f64 * 0.05e-3).collect();
+    let sweep = parts_feeder::uncertainty::slip_sweep(demo, &single, demo_start, 0.5, &noise, &slips)?;
+    let crossing = sweep
+        .iter()
+        .find(|r| r.2 > demo.model.slot.clearance_m)
+        .map_or(f64::NAN, |r| r.0);
+    report::plot_slip_sweep(&a.out.join("slip_sweep.svg"), &demo.model.part.name, &sweep, demo.model.slot.clearance_m)?;
+    report::plot_uncertainty(
+        &a.out.join("uncertainty.svg"),
+        &demo.model.part.name,
+        &comparison.two_handovers,
+        &comparison.single_arm,
+        demo.model.slot.clearance_m,
+    )?;
     let rows = report::per_part(&result, &names);
     report::plot_success(&a.out.join("success.svg"), &rows, result.success_rate())?;
     report::plot_mpph(&a.out.join("mpph.svg"), result.mpph(), isolation.mpph())?;
     let arm_names: Vec<String> = demo.layout.arms.iter().map(|m| m.name.clone()).collect();
     report::plot_timeline(&a.out.join("timeline.svg"), &result, &arm_names, 60.0)?;
-    let md = report::markdown(&result, &isolation, &params, &noise, &names, Some((&demo.model.part.name, last(&two), last(&one))));
+    let md = report::markdown(&result, &isolation, &params, &noise, &names, Some((&demo.model.part.name, two_err, one_err, crossing)));
     report::write_text(&a.out.join("report.md"), &md)?;
     let iso_success = isolation.bin_picks.1 as f64 / isolation.bin_picks.0.max(1) as f64;
     let summary = serde_json::json!({
@@ -301,7 +321,8 @@ fn simulate_cmd(a: SimulateArgs) -> anyhow::Result<()> {
         "success_isolation": iso_success, "success_isolation_paper": paper::SUCCESS_ISOLATION,
         "cycle_time_s": result.bottleneck_cycle_s(), "cycle_time_s_paper": paper::CYCLE_TIME_S,
         "mean_interval_s": result.mean_interval_s(),
-        "kitting_error_2sigma_mm": {"two_handovers": last(&two) * 1e3, "single_arm": last(&one) * 1e3},
+        "kitting_error_2sigma_mm": {"two_handovers": two_err * 1e3, "single_arm": one_err * 1e3},
+        "single_arm_exceeds_1mm_at_pick_slip_mm": crossing * 1e3,
     });
     report::write_text(&a.out.join("summary.json"), &serde_json::to_string_pretty(&summary)?)?;
     println!("                         simulation    paper");
@@ -311,10 +332,11 @@ fn simulate_cmd(a: SimulateArgs) -> anyhow::Result<()> {
     println!("success, bin picking     {:9.1} % {:6.1} %", iso_success * 100.0, paper::SUCCESS_ISOLATION * 100.0);
     println!("cycle time (bottleneck)  {:8.1} s {:6.1} s", result.bottleneck_cycle_s(), paper::CYCLE_TIME_S);
     println!(
-        "kitting error, 2-sigma: two perpendicular handovers {:.2} mm, single arm {:.2} mm (accuracy 1 mm)",
-        last(&two) * 1e3,
-        last(&one) * 1e3
+        "kitting error, 2-sigma: two perpendicular handovers {:.2} mm, single arm {:.2} mm (accuracy 1 mm);",
+        two_err * 1e3,
+        one_err * 1e3
     );
+    println!("  the single arm exceeds 1 mm from a pick slip of {:.2} mm (1 sigma) on", crossing * 1e3);
     println!("(simulated: driven by the speeds, sensing times and probabilities in {}/report.md)", a.out.display());
     println!("report: {}", a.out.join("report.md").display());
     Ok(())

@@ -249,6 +249,48 @@ pub fn plot_uncertainty(path: &Path, part: &str, two: &[TraceEntry], single: &[T
     root.present().map_err(|x| e(x.to_string()))
 }
 
+/// Kitting error of both plans against the pick slip, with the tray clearance (SVG).
+pub fn plot_slip_sweep(path: &Path, part: &str, rows: &[(f64, f64, f64)], clearance_m: f64) -> Result<(), ReportError> {
+    let root = SVGBackend::new(path, (760, 440)).into_drawing_area();
+    let e = plot_err(path);
+    root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
+    let x1 = rows.iter().map(|r| r.0 * 1e3).fold(0.0, f64::max);
+    let y1 = rows.iter().map(|r| r.2.max(r.1) * 1e3).fold(clearance_m * 1e3, f64::max) * 1.15;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("Kitting error vs slip of the pick off the surface: {part}"), ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0f64..x1, 0f64..y1)
+        .map_err(|x| e(x.to_string()))?;
+    chart
+        .configure_mesh()
+        .x_desc("pick slip, 1 sigma [mm]")
+        .y_desc("2-sigma kitting error [mm]")
+        .draw()
+        .map_err(|x| e(x.to_string()))?;
+    let series = [
+        ("four arms, two perpendicular handovers", BLUE, rows.iter().map(|r| (r.0 * 1e3, r.1 * 1e3)).collect::<Vec<_>>()),
+        ("single arm", RED, rows.iter().map(|r| (r.0 * 1e3, r.2 * 1e3)).collect()),
+        ("tray clearance", BLACK, vec![(0.0, clearance_m * 1e3), (x1, clearance_m * 1e3)]),
+    ];
+    for (name, colour, pts) in series {
+        chart
+            .draw_series(LineSeries::new(pts, colour.stroke_width(2)))
+            .map_err(|x| e(x.to_string()))?
+            .label(name)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperLeft)
+        .draw()
+        .map_err(|x| e(x.to_string()))?;
+    root.present().map_err(|x| e(x.to_string()))
+}
+
 /// The Markdown report: our figures next to the paper's, the inputs that drive them, per-part rows.
 pub fn markdown(
     result: &PipelineResult,
@@ -256,7 +298,7 @@ pub fn markdown(
     params: &PipelineParams,
     noise: &NoiseModel,
     names: &[String],
-    uncertainty: Option<(&str, f64, f64)>,
+    uncertainty: Option<(&str, f64, f64, f64)>,
 ) -> String {
     let mut s = String::new();
     let iso_success = isolation.bin_picks.1 as f64 / isolation.bin_picks.0.max(1) as f64;
@@ -280,14 +322,17 @@ pub fn markdown(
     );
     let _ = writeln!(s, "| mean interval between parts leaving the line | {:.1} s | - |\n", result.mean_interval_s());
     let _ = writeln!(s, "![MPPH](mpph.svg)\n\n![success](success.svg)\n\n![timeline](timeline.svg)\n");
-    if let Some((part, two, single)) = uncertainty {
+    if let Some((part, two, single, crossing)) = uncertainty {
         let _ = writeln!(
             s,
-            "## Pose uncertainty\n\n{part}: the plan with two non-parallel perpendicular handovers ends at a \
-             2-sigma kitting error of {:.2} mm, the single-arm plan with surface regrasps at {:.2} mm \
-             (tray clearance 1 mm).\n\n![uncertainty](uncertainty.svg)\n",
+            "## Pose uncertainty\n\n{part}, default noise: the plan with two non-parallel perpendicular \
+             handovers ends at a 2-sigma kitting error of {:.2} mm, the single-arm plan at {:.2} mm (tray \
+             clearance 1 mm). The handovers remove the error of the pick whatever its size; the single arm \
+             carries it into the tray and exceeds 1 mm once the pick slip reaches {:.2} mm (1 sigma).\n\n\
+             ![uncertainty](uncertainty.svg)\n\n![slip sweep](slip_sweep.svg)\n",
             two * 1e3,
-            single * 1e3
+            single * 1e3,
+            crossing * 1e3
         );
     }
     let _ = writeln!(s, "## What drives these numbers\n");

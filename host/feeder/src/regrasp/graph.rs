@@ -466,6 +466,14 @@ impl RegraspGraph {
         })
     }
 
+    /// World pose of the part resting in `placement` at the centre of the isolation surface, turned
+    /// by `yaw_rad` about the vertical (None when the layout has no surface or no such placement).
+    pub fn surface_pose(&self, placement: usize, yaw_rad: f64) -> Option<Isometry3<f64>> {
+        let s = self.layout.station_of(StationKind::Surface)?;
+        let p = self.model.placements.get(placement)?;
+        Some(Translation3::from(self.layout.stations[s].position_world_m.coords) * p.pose_surface_part(0.0, 0.0, yaw_rad))
+    }
+
     /// Key of node `id`.
     pub fn key(&self, id: u32) -> NodeKey {
         let n = &self.nodes[id as usize];
