@@ -336,7 +336,11 @@ fn simulate_cmd(a: SimulateArgs) -> anyhow::Result<()> {
         two_err * 1e3,
         one_err * 1e3
     );
-    println!("  the single arm exceeds 1 mm from a pick slip of {:.2} mm (1 sigma) on", crossing * 1e3);
+    println!(
+        "  the single arm exceeds 1 mm from a pick slip of {:.2} mm (1 sigma) up, on {}",
+        crossing * 1e3,
+        demo.model.part.name
+    );
     println!("(simulated: driven by the speeds, sensing times and probabilities in {}/report.md)", a.out.display());
     println!("report: {}", a.out.join("report.md").display());
     Ok(())

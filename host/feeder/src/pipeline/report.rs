@@ -168,7 +168,6 @@ pub fn plot_timeline(path: &Path, result: &PipelineResult, arm_names: &[String],
         .draw()
         .map_err(|x| e(x.to_string()))?;
     let colour = |w: &str| match w {
-        "3-D capture" => CYAN,
         "bin pick" | "pick" => GREEN,
         "bin pick failed" | "sweep off" => RED,
         "kit" => MAGENTA,

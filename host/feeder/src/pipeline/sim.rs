@@ -275,6 +275,7 @@ pub fn simulate(
         acts.push(Activity { arm, start_s: s, end_s: e, what });
     };
     let mut surface_free = 0.0f64;
+    let mut bin_clear = 0.0f64;
     let mut records = Vec::new();
     let mut bin_picks = (0usize, 0usize);
     let mut k = 0usize;
@@ -284,22 +285,23 @@ pub fn simulate(
         ..SearchOptions::default()
     };
     loop {
-        // Isolation: capture, detect, pick (retry on failure), carry, drop when the surface is free.
+        // Isolation: the 3-D capture of the bin runs as soon as the arm has left the bin (in parallel
+        // with carrying and dropping the previous part); pick when both the arm and the detection are
+        // ready (retry on failure); carry; drop when the surface is free.
         let mut t = free[iso_arm];
         loop {
-            let s = t;
-            t += params.capture_3d_s + params.grasp_detection_s;
-            act(&mut activities, &mut busy, iso_arm, s, t, "3-D capture");
-            let s = t;
-            t += iso_m.to_bin_s + 2.0 * iso_m.descend_s + params.close_s;
+            let detected = bin_clear + params.capture_3d_s + params.grasp_detection_s;
+            let s = t.max(detected);
+            t = s + iso_m.to_bin_s + 2.0 * iso_m.descend_s + params.close_s;
             act(&mut activities, &mut busy, iso_arm, s, t, "bin pick");
+            bin_clear = t;
             bin_picks.0 += 1;
             if rng.random_bool(params.p_bin_pick) {
                 bin_picks.1 += 1;
                 break;
             }
             let s = t;
-            t += params.open_s + iso_m.to_bin_s;
+            t += params.open_s;
             act(&mut activities, &mut busy, iso_arm, s, t, "bin pick failed");
         }
         if t > params.duration_s {
