@@ -20,8 +20,10 @@ fn main() {
         let mut graph = None;
         for _ in 0..3 {
             let t = Instant::now();
-            let model = PartModel::new(part.clone(), Gripper::default(), &GraspParams::default()).expect("model");
-            let g = RegraspGraph::build(model, CellLayout::four_arm(), GraphParams::default()).expect("graph");
+            let model = PartModel::new(part.clone(), Gripper::default(), &GraspParams::default())
+                .expect("model");
+            let g = RegraspGraph::build(model, CellLayout::four_arm(), GraphParams::default())
+                .expect("graph");
             best = best.min(t.elapsed().as_secs_f64());
             graph = Some(g);
         }
@@ -51,7 +53,9 @@ fn main() {
         let mut times = Vec::new();
         for p in (0..g.model.placements.len()).filter(|&p| g.model.placements[p].accepted()) {
             for k in 0..8 {
-                let pose = g.surface_pose(p, 0.1 + k as f64 * 0.785).expect("placement");
+                let pose = g
+                    .surface_pose(p, 0.1 + k as f64 * 0.785)
+                    .expect("placement");
                 let t = Instant::now();
                 let r = g.plan(&pose, &opts);
                 times.push(t.elapsed().as_secs_f64());

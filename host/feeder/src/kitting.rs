@@ -43,21 +43,35 @@ impl TraySlot {
     }
 
     /// Pose of the part in the world when seated, given the tray station's centre.
-    pub fn pose_world_part(&self, placements: &[Placement], tray_world_m: &Point3<f64>) -> Isometry3<f64> {
+    pub fn pose_world_part(
+        &self,
+        placements: &[Placement],
+        tray_world_m: &Point3<f64>,
+    ) -> Isometry3<f64> {
         Translation3::new(tray_world_m.x, tray_world_m.y, tray_world_m.z)
-            * placements[self.placement].pose_surface_part(self.offset_m.x, self.offset_m.y, self.yaw_rad)
+            * placements[self.placement].pose_surface_part(
+                self.offset_m.x,
+                self.offset_m.y,
+                self.yaw_rad,
+            )
     }
 
     /// Locating pins (world xy, m): just outside the footprint at its two extreme corners along the
     /// footprint's longest direction, `clearance_m` away from the part.
-    pub fn pins_world_m(&self, placements: &[Placement], tray_world_m: &Point3<f64>) -> Vec<Point3<f64>> {
+    pub fn pins_world_m(
+        &self,
+        placements: &[Placement],
+        tray_world_m: &Point3<f64>,
+    ) -> Vec<Point3<f64>> {
         let pose = self.pose_world_part(placements, tray_world_m);
         let pts: Vec<Point3<f64>> = placements[self.placement]
             .facet_part_m
             .iter()
             .map(|p| pose * p)
             .collect();
-        let centre = pts.iter().fold(Point3::origin(), |a, p| a + p.coords / pts.len() as f64);
+        let centre = pts
+            .iter()
+            .fold(Point3::origin(), |a, p| a + p.coords / pts.len() as f64);
         let far = |from: &Point3<f64>| {
             pts.iter()
                 .copied()

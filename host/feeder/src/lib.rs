@@ -9,11 +9,11 @@ pub use mesh::{LengthUnit, MeshError, TriMesh};
 pub mod parts;
 
 pub use parts::{catalog, catalog_part, Part, PartError};
-pub mod grasp;
-pub mod placement;
 pub mod arm;
+pub mod draw;
+pub mod grasp;
 pub mod kitting;
+pub mod pipeline;
+pub mod placement;
 pub mod regrasp;
 pub mod uncertainty;
-pub mod pipeline;
-pub mod draw;

@@ -47,7 +47,8 @@ impl Placement {
     pub fn pose_surface_part(&self, x_m: f64, y_m: f64, yaw_rad: f64) -> Isometry3<f64> {
         Isometry3::from_parts(
             Translation3::new(x_m, y_m, self.com_height_m),
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw_rad) * self.rotation_surface_part,
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw_rad)
+                * self.rotation_surface_part,
         )
     }
 }
@@ -85,7 +86,12 @@ struct Facet {
 /// index-returning 2-D hull is private, and the facet code needs the indices to map back to 3-D.
 pub(crate) fn hull2_indices(pts: &[Vector2]) -> Vec<usize> {
     let mut idx: Vec<usize> = (0..pts.len()).collect();
-    idx.sort_by(|&a, &b| pts[a].x.total_cmp(&pts[b].x).then(pts[a].y.total_cmp(&pts[b].y)));
+    idx.sort_by(|&a, &b| {
+        pts[a]
+            .x
+            .total_cmp(&pts[b].x)
+            .then(pts[a].y.total_cmp(&pts[b].y))
+    });
     idx.dedup_by(|a, b| (pts[*a] - pts[*b]).length() < 1e-12);
     if idx.len() < 3 {
         return idx;
@@ -94,9 +100,15 @@ pub(crate) fn hull2_indices(pts: &[Vector2]) -> Vec<usize> {
     let mut hull: Vec<usize> = Vec::with_capacity(2 * idx.len());
     for pass in 0..2 {
         let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &usize>> = if pass == 0 { Box::new(idx.iter()) } else { Box::new(idx.iter().rev()) };
+        let iter: Box<dyn Iterator<Item = &usize>> = if pass == 0 {
+            Box::new(idx.iter())
+        } else {
+            Box::new(idx.iter().rev())
+        };
         for &i in iter {
-            while hull.len() >= start + 2 && turn(hull[hull.len() - 2], hull[hull.len() - 1], i) <= 1e-18 {
+            while hull.len() >= start + 2
+                && turn(hull[hull.len() - 2], hull[hull.len() - 1], i) <= 1e-18
+            {
                 hull.pop();
             }
             hull.push(i);
@@ -123,10 +135,9 @@ pub fn placements(part: &Part) -> Result<Vec<Placement>, PlacementError> {
         }
         let n = n.normalize();
         let d = n.dot(&a.coords);
-        match facets
-            .iter_mut()
-            .find(|f| f.normal.dot(&n) > 1.0 - 1e-9 && (f.offset - d).abs() < 1e-7 * scale.max(1e-3))
-        {
+        match facets.iter_mut().find(|f| {
+            f.normal.dot(&n) > 1.0 - 1e-9 && (f.offset - d).abs() < 1e-7 * scale.max(1e-3)
+        }) {
             Some(f) => f.triangles.push([a, b, c]),
             None => facets.push(Facet {
                 normal: n,
@@ -142,9 +153,11 @@ pub fn placements(part: &Part) -> Result<Vec<Placement>, PlacementError> {
     }
     // Facet polygons in 2-D (basis u, w with u x w = n, so counter-clockwise seen from outside).
     for f in &mut facets {
-        let u = f.normal.cross(&Vector3::x()).try_normalize(1e-6).unwrap_or_else(|| {
-            f.normal.cross(&Vector3::y()).normalize()
-        });
+        let u = f
+            .normal
+            .cross(&Vector3::x())
+            .try_normalize(1e-6)
+            .unwrap_or_else(|| f.normal.cross(&Vector3::y()).normalize());
         let w = f.normal.cross(&u);
         let centre = f.normal * f.offset;
         let pts: Vec<Point3<f64>> = f.triangles.iter().flatten().copied().collect();
@@ -223,7 +236,9 @@ pub fn placements(part: &Part) -> Result<Vec<Placement>, PlacementError> {
                 .filter(|&(j, g)| j != i && on(g, &a) && on(g, &b))
                 .min_by(|x, y| {
                     // The neighbour across the edge is the one whose plane is closest in angle.
-                    y.1.normal.dot(&f.normal).total_cmp(&x.1.normal.dot(&f.normal))
+                    y.1.normal
+                        .dot(&f.normal)
+                        .total_cmp(&x.1.normal.dot(&f.normal))
                 })
                 .map(|(j, _)| j)
         })
@@ -248,9 +263,15 @@ pub fn placements(part: &Part) -> Result<Vec<Placement>, PlacementError> {
         .enumerate()
         .filter(|&(i, _)| stable[i])
         .map(|(i, f)| {
-            let min_edge = f.edge_distance.iter().copied().fold(f64::INFINITY, f64::min);
+            let min_edge = f
+                .edge_distance
+                .iter()
+                .copied()
+                .fold(f64::INFINITY, f64::min);
             let rotation = UnitQuaternion::rotation_between(&f.normal, &-Vector3::z())
-                .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
+                .unwrap_or_else(|| {
+                    UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+                });
             Placement {
                 normal_part: f.normal,
                 com_height_m: f.offset,
@@ -292,10 +313,16 @@ mod tests {
         let total: f64 = pl.iter().map(|p| p.drop_probability).sum();
         assert_relative_eq!(total, 1.0, epsilon = 1e-9);
         // Lying flat on the 40 x 20 face: distance to boundary 10 mm, height 5 mm -> margin 2.
-        let flat = pl.iter().find(|p| (p.com_height_m - 0.005).abs() < 1e-9).unwrap();
+        let flat = pl
+            .iter()
+            .find(|p| (p.com_height_m - 0.005).abs() < 1e-9)
+            .unwrap();
         assert_relative_eq!(flat.margin, 2.0, epsilon = 1e-9);
         // Standing on the 20 x 10 end: distance 5 mm, height 20 mm -> 0.25.
-        let end = pl.iter().find(|p| (p.com_height_m - 0.02).abs() < 1e-9).unwrap();
+        let end = pl
+            .iter()
+            .find(|p| (p.com_height_m - 0.02).abs() < 1e-9)
+            .unwrap();
         assert_relative_eq!(end.margin, 0.25, epsilon = 1e-9);
         // Flat faces subtend the largest solid angle.
         assert!(flat.drop_probability > end.drop_probability);

@@ -107,7 +107,11 @@ pub fn jaw_rows(g: &Grasp) -> Vec<Row6> {
 }
 
 fn plane_axes(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
-    let h = if n.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+    let h = if n.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
     let u = n.cross(&h).normalize();
     (u, n.cross(&u))
 }
@@ -116,7 +120,11 @@ fn plane_axes(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
 pub fn surface_rows(p: &Placement) -> Vec<Row6> {
     let n = p.normal_part;
     let (u, w) = plane_axes(&n);
-    vec![row(n, Vector3::zeros()), row(Vector3::zeros(), u), row(Vector3::zeros(), w)]
+    vec![
+        row(n, Vector3::zeros()),
+        row(Vector3::zeros(), u),
+        row(Vector3::zeros(), w),
+    ]
 }
 
 /// The W-metric projection P onto the null space of the stacked rows (module doc).
@@ -132,7 +140,9 @@ pub fn projection(rows: &[Row6], length_m: f64) -> Cov6 {
     let c = DMatrix::from_fn(rows.len(), 6, |i, j| rows[i][j]);
     let w_inv_d = DMatrix::from_fn(6, 6, |i, j| w_inv[(i, j)]);
     let m = &c * &w_inv_d * c.transpose();
-    let m_pinv = m.pseudo_inverse(1e-12).unwrap_or_else(|_| DMatrix::zeros(rows.len(), rows.len()));
+    let m_pinv = m
+        .pseudo_inverse(1e-12)
+        .unwrap_or_else(|_| DMatrix::zeros(rows.len(), rows.len()));
     let corr = &w_inv_d * c.transpose() * m_pinv * &c;
     Cov6::identity() - Cov6::from_fn(|i, j| corr[(i, j)])
 }
@@ -152,7 +162,14 @@ fn diag_in(axes_t: &[(Vector3<f64>, f64)], axes_r: &[(Vector3<f64>, f64)]) -> Co
 
 /// Isotropic noise: translation sd `t` and rotation sd `r` on every axis.
 fn isotropic(t: f64, r: f64) -> Cov6 {
-    Cov6::from_diagonal(&Row6::from_column_slice(&[t * t, t * t, t * t, r * r, r * r, r * r]))
+    Cov6::from_diagonal(&Row6::from_column_slice(&[
+        t * t,
+        t * t,
+        t * t,
+        r * r,
+        r * r,
+        r * r,
+    ]))
 }
 
 /// Noise a grasp adds in its own frame: centring/alignment residual where the jaws constrain, slip
@@ -160,8 +177,16 @@ fn isotropic(t: f64, r: f64) -> Cov6 {
 fn grasp_noise(g: &Grasp, noise: &NoiseModel, slip_m: f64, slip_rad: f64) -> Cov6 {
     let r = g.pose_part_tcp.rotation;
     let (x, a, z) = (r * Vector3::x(), r * Vector3::y(), r * Vector3::z());
-    let rx = if g.pads.blocks_rot_x { noise.jaw_align_rad } else { slip_rad };
-    let rz = if g.pads.blocks_rot_z { noise.jaw_align_rad } else { slip_rad };
+    let rx = if g.pads.blocks_rot_x {
+        noise.jaw_align_rad
+    } else {
+        slip_rad
+    };
+    let rz = if g.pads.blocks_rot_z {
+        noise.jaw_align_rad
+    } else {
+        slip_rad
+    };
     diag_in(
         &[(a, noise.jaw_centre_m), (x, slip_m), (z, slip_m)],
         &[(a, slip_rad), (x, rx), (z, rz)],
@@ -193,7 +218,13 @@ impl Propagator<'_> {
         rows.extend(surface_rows(p));
         let pr = projection(&rows, self.length_m);
         let s = s + isotropic(self.noise.robot_m, self.noise.robot_rad);
-        pr * s * pr.transpose() + grasp_noise(g, self.noise, self.noise.pick_slip_m, self.noise.pick_slip_rad)
+        pr * s * pr.transpose()
+            + grasp_noise(
+                g,
+                self.noise,
+                self.noise.pick_slip_m,
+                self.noise.pick_slip_rad,
+            )
     }
 
     /// Handing the part from grasp `giver` to grasp `receiver` (both held at once, then the giver opens).
@@ -203,7 +234,12 @@ impl Propagator<'_> {
         let pr = projection(&rows, self.length_m);
         let s = s + isotropic(self.noise.robot_m, self.noise.robot_rad);
         pr * s * pr.transpose()
-            + grasp_noise(receiver, self.noise, self.noise.handover_slip_m, self.noise.handover_slip_rad)
+            + grasp_noise(
+                receiver,
+                self.noise,
+                self.noise.handover_slip_m,
+                self.noise.handover_slip_rad,
+            )
     }
 
     /// Letting the part go onto a surface in placement `p` (`tray`: set down into the tray pocket).
@@ -222,14 +258,22 @@ impl Propagator<'_> {
 
 /// 2-sigma bound of the worst point's displacement, m: max over `points` of
 /// 2 sqrt(lambda_max(Q J Sigma J^T Q^T)), J = [I, -[r]x], Q = I - n n^T (or I when `plane_normal` is None).
-pub fn worst_point_2sigma_m(s: &Cov6, points: &[Point3<f64>], plane_normal: Option<&Vector3<f64>>) -> f64 {
-    let q = plane_normal.map_or(Matrix3::identity(), |n| Matrix3::identity() - n * n.transpose());
+pub fn worst_point_2sigma_m(
+    s: &Cov6,
+    points: &[Point3<f64>],
+    plane_normal: Option<&Vector3<f64>>,
+) -> f64 {
+    let q = plane_normal.map_or(Matrix3::identity(), |n| {
+        Matrix3::identity() - n * n.transpose()
+    });
     points
         .iter()
         .map(|r| {
             let mut j = SMatrix::<f64, 3, 6>::zeros();
-            j.fixed_view_mut::<3, 3>(0, 0).copy_from(&Matrix3::identity());
-            j.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-r.coords.cross_matrix()));
+            j.fixed_view_mut::<3, 3>(0, 0)
+                .copy_from(&Matrix3::identity());
+            j.fixed_view_mut::<3, 3>(0, 3)
+                .copy_from(&(-r.coords.cross_matrix()));
             let c = q * j * s * j.transpose() * q.transpose();
             let l = c.symmetric_eigenvalues().max().max(0.0);
             2.0 * l.sqrt()
@@ -251,7 +295,12 @@ pub struct TraceEntry {
 /// Error trace of a plan, from the vision estimate to the seat in the tray. `start_placement` is the
 /// placement the part rests in at the start. The last entry's error is the kitting error (in the
 /// tray plane, at the footprint corners).
-pub fn trace_plan(graph: &RegraspGraph, plan: &Plan, start_placement: usize, noise: &NoiseModel) -> Vec<TraceEntry> {
+pub fn trace_plan(
+    graph: &RegraspGraph,
+    plan: &Plan,
+    start_placement: usize,
+    noise: &NoiseModel,
+) -> Vec<TraceEntry> {
     let m = &graph.model;
     let prop = Propagator {
         noise,
@@ -283,7 +332,11 @@ pub fn trace_plan(graph: &RegraspGraph, plan: &Plan, start_placement: usize, noi
                 out.push(entry(format!("{arm} picks"), s));
             }
             StepKind::Transfer => {
-                let kind = if node.state == usize::MAX { None } else { Some(graph.states[node.state].kind) };
+                let kind = if node.state == usize::MAX {
+                    None
+                } else {
+                    Some(graph.states[node.state].kind)
+                };
                 match (kind, placement_of(node)) {
                     (Some(StateKind::Tray { .. }), Some(p)) => {
                         s = prop.release(&s, &m.placements[p], true);
@@ -431,7 +484,10 @@ pub fn single_vs_two_handovers(
     yaw_rad: f64,
     noise: &NoiseModel,
 ) -> Result<Comparison, crate::regrasp::SearchError> {
-    let pose = |g: &RegraspGraph| g.surface_pose(start, yaw_rad).ok_or(crate::regrasp::SearchError::NoStartGrasp);
+    let pose = |g: &RegraspGraph| {
+        g.surface_pose(start, yaw_rad)
+            .ok_or(crate::regrasp::SearchError::NoStartGrasp)
+    };
     let robust = crate::regrasp::SearchOptions::default();
     let two = four_arm.plan(&pose(four_arm)?, &robust)?;
     let single_opts = crate::regrasp::SearchOptions {
@@ -465,7 +521,8 @@ pub fn slip_sweep(
                 pick_slip_rad: noise.pick_slip_rad * slip / noise.pick_slip_m.max(1e-12),
                 ..noise.clone()
             };
-            let (two, one) = single_vs_two_handovers(four_arm, single_arm, start, yaw_rad, &n)?.kitting_errors_m();
+            let (two, one) = single_vs_two_handovers(four_arm, single_arm, start, yaw_rad, &n)?
+                .kitting_errors_m();
             Ok((slip, two, one))
         })
         .collect()

@@ -111,15 +111,25 @@ fn parts(a: PartsArgs) -> anyhow::Result<()> {
         for p in &parts {
             let (lo, hi) = p.mesh.aabb_m();
             let d = (hi - lo) * 1e3;
-            println!("{:16} {:5.1} x {:5.1} x {:5.1} mm  {:4} triangles", p.name, d.x, d.y, d.z, p.mesh.triangles.len());
+            println!(
+                "{:16} {:5.1} x {:5.1} x {:5.1} mm  {:4} triangles",
+                p.name,
+                d.x,
+                d.y,
+                d.z,
+                p.mesh.triangles.len()
+            );
         }
         return Ok(());
     }
-    std::fs::create_dir_all(&a.out).with_context(|| format!("cannot create {}", a.out.display()))?;
+    std::fs::create_dir_all(&a.out)
+        .with_context(|| format!("cannot create {}", a.out.display()))?;
     for p in &parts {
         let path = a.out.join(format!("{}.stl", p.name));
-        let mut f = std::fs::File::create(&path).with_context(|| format!("cannot create {}", path.display()))?;
-        parts_feeder::mesh::write_stl(&p.mesh, &mut f).with_context(|| format!("cannot write {}", path.display()))?;
+        let mut f = std::fs::File::create(&path)
+            .with_context(|| format!("cannot create {}", path.display()))?;
+        parts_feeder::mesh::write_stl(&p.mesh, &mut f)
+            .with_context(|| format!("cannot write {}", path.display()))?;
         println!("wrote {}", path.display());
     }
     Ok(())
@@ -139,12 +149,16 @@ fn build_graph(part: Part, layout: CellLayout) -> anyhow::Result<RegraspGraph> {
     let name = part.name.clone();
     let model = PartModel::new(part, Gripper::default(), &GraspParams::default())
         .with_context(|| format!("cannot model part {name}"))?;
-    RegraspGraph::build(model, layout, GraphParams::default()).with_context(|| format!("cannot build the regrasp graph of {name}"))
+    RegraspGraph::build(model, layout, GraphParams::default())
+        .with_context(|| format!("cannot build the regrasp graph of {name}"))
 }
 
 fn plan(a: PlanArgs) -> anyhow::Result<()> {
     if !a.yaw_deg.is_finite() {
-        anyhow::bail!("--yaw-deg must be a finite number of degrees, got {}", a.yaw_deg);
+        anyhow::bail!(
+            "--yaw-deg must be a finite number of degrees, got {}",
+            a.yaw_deg
+        );
     }
     let part = load_part(&a.part, &a.units)?;
     let t0 = std::time::Instant::now();
@@ -167,18 +181,28 @@ fn plan(a: PlanArgs) -> anyhow::Result<()> {
             "  #{i:2}  drop probability {:5.1} %  margin {:5.2}  {}",
             p.drop_probability * 100.0,
             p.margin,
-            if p.accepted() { "accepted" } else { "rejected (margin < 0.1)" }
+            if p.accepted() {
+                "accepted"
+            } else {
+                "rejected (margin < 0.1)"
+            }
         );
     }
     let start = match a.placement {
         Some(i) if i < m.placements.len() => i,
-        Some(i) => anyhow::bail!("--placement {i} does not exist: the part has {} stable placements", m.placements.len()),
+        Some(i) => anyhow::bail!(
+            "--placement {i} does not exist: the part has {} stable placements",
+            m.placements.len()
+        ),
         None => (0..m.placements.len())
             .find(|&i| m.placements[i].accepted() && i != m.slot.placement)
             .unwrap_or(m.slot.placement),
     };
     if !m.placements[start].accepted() {
-        anyhow::bail!("placement #{start} is rejected (margin {:.3} < 0.1): the part would be re-isolated", m.placements[start].margin);
+        anyhow::bail!(
+            "placement #{start} is rejected (margin {:.3} < 0.1): the part would be re-isolated",
+            m.placements[start].margin
+        );
     }
     let pose = graph
         .surface_pose(start, a.yaw_deg.to_radians())
@@ -240,10 +264,14 @@ fn simulate_cmd(a: SimulateArgs) -> anyhow::Result<()> {
     if !(a.hours.is_finite() && a.hours > 0.0) {
         anyhow::bail!("--hours must be positive, got {}", a.hours);
     }
-    std::fs::create_dir_all(&a.out).with_context(|| format!("cannot create {}", a.out.display()))?;
+    std::fs::create_dir_all(&a.out)
+        .with_context(|| format!("cannot create {}", a.out.display()))?;
     let parts = catalog()?;
     let bar = ProgressBar::new(parts.len() as u64);
-    bar.set_style(ProgressStyle::with_template("{msg:28} [{bar:40}] {pos}/{len}").unwrap_or_else(|_| ProgressStyle::default_bar()));
+    bar.set_style(
+        ProgressStyle::with_template("{msg:28} [{bar:40}] {pos}/{len}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
     let mut graphs = Vec::new();
     for p in parts {
         bar.set_message(format!("regrasp graph: {}", p.name));
@@ -264,12 +292,19 @@ fn simulate_cmd(a: SimulateArgs) -> anyhow::Result<()> {
     let noise = NoiseModel::default();
     let total = params.duration_s;
     let bar = ProgressBar::new(total as u64);
-    bar.set_style(ProgressStyle::with_template("{msg:28} [{bar:40}] {pos}/{len} s simulated").unwrap_or_else(|_| ProgressStyle::default_bar()));
+    bar.set_style(
+        ProgressStyle::with_template("{msg:28} [{bar:40}] {pos}/{len} s simulated")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
     bar.set_message("bin picking only");
-    let isolation = simulate(&graphs, &params, &noise, true, &mut |t| bar.set_position(t as u64))?;
+    let isolation = simulate(&graphs, &params, &noise, true, &mut |t| {
+        bar.set_position(t as u64)
+    })?;
     bar.set_position(0);
     bar.set_message("whole pipeline");
-    let result = simulate(&graphs, &params, &noise, false, &mut |t| bar.set_position(t as u64))?;
+    let result = simulate(&graphs, &params, &noise, false, &mut |t| {
+        bar.set_position(t as u64)
+    })?;
     bar.finish_with_message("simulation done");
     let names: Vec<String> = graphs.iter().map(|g| g.model.part.name.clone()).collect();
     // Uncertainty figure: one part, four arms with the rule vs a single arm with surface regrasps.
@@ -288,15 +323,22 @@ fn simulate_cmd(a: SimulateArgs) -> anyhow::Result<()> {
             break;
         }
     }
-    let (demo_start, comparison) = comparison.context("the demo part has no second accepted placement")?;
+    let (demo_start, comparison) =
+        comparison.context("the demo part has no second accepted placement")?;
     let (two_err, one_err) = comparison.kitting_errors_m();
     let slips: Vec<f64> = (0..=20).map(|i| i as f64 * 0.05e-3).collect();
-    let sweep = parts_feeder::uncertainty::slip_sweep(demo, &single, demo_start, 0.5, &noise, &slips)?;
+    let sweep =
+        parts_feeder::uncertainty::slip_sweep(demo, &single, demo_start, 0.5, &noise, &slips)?;
     let crossing = sweep
         .iter()
         .find(|r| r.2 > demo.model.slot.clearance_m)
         .map_or(f64::NAN, |r| r.0);
-    report::plot_slip_sweep(&a.out.join("slip_sweep.svg"), &demo.model.part.name, &sweep, demo.model.slot.clearance_m)?;
+    report::plot_slip_sweep(
+        &a.out.join("slip_sweep.svg"),
+        &demo.model.part.name,
+        &sweep,
+        demo.model.slot.clearance_m,
+    )?;
     report::plot_uncertainty(
         &a.out.join("uncertainty.svg"),
         &demo.model.part.name,
@@ -309,7 +351,14 @@ fn simulate_cmd(a: SimulateArgs) -> anyhow::Result<()> {
     report::plot_mpph(&a.out.join("mpph.svg"), result.mpph(), isolation.mpph())?;
     let arm_names: Vec<String> = demo.layout.arms.iter().map(|m| m.name.clone()).collect();
     report::plot_timeline(&a.out.join("timeline.svg"), &result, &arm_names, 60.0)?;
-    let md = report::markdown(&result, &isolation, &params, &noise, &names, Some((&demo.model.part.name, two_err, one_err, crossing)));
+    let md = report::markdown(
+        &result,
+        &isolation,
+        &params,
+        &noise,
+        &names,
+        Some((&demo.model.part.name, two_err, one_err, crossing)),
+    );
     report::write_text(&a.out.join("report.md"), &md)?;
     let iso_success = isolation.bin_picks.1 as f64 / isolation.bin_picks.0.max(1) as f64;
     let summary = serde_json::json!({
@@ -324,13 +373,36 @@ fn simulate_cmd(a: SimulateArgs) -> anyhow::Result<()> {
         "kitting_error_2sigma_mm": {"two_handovers": two_err * 1e3, "single_arm": one_err * 1e3},
         "single_arm_exceeds_1mm_at_pick_slip_mm": crossing * 1e3,
     });
-    report::write_text(&a.out.join("summary.json"), &serde_json::to_string_pretty(&summary)?)?;
+    report::write_text(
+        &a.out.join("summary.json"),
+        &serde_json::to_string_pretty(&summary)?,
+    )?;
     println!("                         simulation    paper");
-    println!("MPPH, system total       {:10.0} {:8.0}", result.mpph(), paper::MPPH_SYSTEM);
-    println!("MPPH, bin picking only   {:10.0} {:8.0}", isolation.mpph(), paper::MPPH_ISOLATION);
-    println!("success, system total    {:9.1} % {:6.1} %", result.success_rate() * 100.0, paper::SUCCESS_SYSTEM * 100.0);
-    println!("success, bin picking     {:9.1} % {:6.1} %", iso_success * 100.0, paper::SUCCESS_ISOLATION * 100.0);
-    println!("cycle time (bottleneck)  {:8.1} s {:6.1} s", result.bottleneck_cycle_s(), paper::CYCLE_TIME_S);
+    println!(
+        "MPPH, system total       {:10.0} {:8.0}",
+        result.mpph(),
+        paper::MPPH_SYSTEM
+    );
+    println!(
+        "MPPH, bin picking only   {:10.0} {:8.0}",
+        isolation.mpph(),
+        paper::MPPH_ISOLATION
+    );
+    println!(
+        "success, system total    {:9.1} % {:6.1} %",
+        result.success_rate() * 100.0,
+        paper::SUCCESS_SYSTEM * 100.0
+    );
+    println!(
+        "success, bin picking     {:9.1} % {:6.1} %",
+        iso_success * 100.0,
+        paper::SUCCESS_ISOLATION * 100.0
+    );
+    println!(
+        "cycle time (bottleneck)  {:8.1} s {:6.1} s",
+        result.bottleneck_cycle_s(),
+        paper::CYCLE_TIME_S
+    );
     println!(
         "kitting error, 2-sigma: two perpendicular handovers {:.2} mm, single arm {:.2} mm (accuracy 1 mm);",
         two_err * 1e3,
@@ -341,7 +413,10 @@ fn simulate_cmd(a: SimulateArgs) -> anyhow::Result<()> {
         crossing * 1e3,
         demo.model.part.name
     );
-    println!("(simulated: driven by the speeds, sensing times and probabilities in {}/report.md)", a.out.display());
+    println!(
+        "(simulated: driven by the speeds, sensing times and probabilities in {}/report.md)",
+        a.out.display()
+    );
     println!("report: {}", a.out.join("report.md").display());
     Ok(())
 }

@@ -113,9 +113,24 @@ impl CellLayout {
             ],
             stations: vec![
                 station("bin", StationKind::Bin, [0.0, 0.42, 0.0], &[0]),
-                station("isolation surface", StationKind::Surface, [0.3, 0.38, 0.0], &[0, 1]),
-                station("handover 1", StationKind::Handover, [0.9, 0.3, 0.35], &[1, 2]),
-                station("handover 2", StationKind::Handover, [1.5, 0.3, 0.35], &[2, 3]),
+                station(
+                    "isolation surface",
+                    StationKind::Surface,
+                    [0.3, 0.38, 0.0],
+                    &[0, 1],
+                ),
+                station(
+                    "handover 1",
+                    StationKind::Handover,
+                    [0.9, 0.3, 0.35],
+                    &[1, 2],
+                ),
+                station(
+                    "handover 2",
+                    StationKind::Handover,
+                    [1.5, 0.3, 0.35],
+                    &[2, 3],
+                ),
                 station("tray", StationKind::Tray, [2.1, 0.38, 0.0], &[3]),
             ],
             handovers: vec![(2, 1, 2), (3, 2, 3)],
@@ -129,7 +144,12 @@ impl CellLayout {
             arms: vec![arm("isolation arm", -0.6, 0.0), arm("single arm", 0.0, 0.0)],
             stations: vec![
                 station("bin", StationKind::Bin, [-0.6, 0.42, 0.0], &[0]),
-                station("isolation surface", StationKind::Surface, [-0.3, 0.38, 0.0], &[0, 1]),
+                station(
+                    "isolation surface",
+                    StationKind::Surface,
+                    [-0.3, 0.38, 0.0],
+                    &[0, 1],
+                ),
                 station("tray", StationKind::Tray, [0.3, 0.38, 0.0], &[1]),
             ],
             handovers: vec![],
@@ -197,7 +217,8 @@ mod tests {
         let tray = cell.station_of(StationKind::Tray).unwrap();
         assert_eq!(cell.regrasp_arm(), Some(1));
         // A tool-down pose above the surface and the tray, tried by every arm.
-        let down = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+        let down =
+            nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
         let reach = |a: usize, s: usize| {
             let p = cell.stations[s].position_world_m + Vector3::new(0.0, 0.0, 0.01);
             cell.arms[a]

@@ -60,7 +60,14 @@ impl Default for ArmParams {
             c3_m: 0.30,
             c4_m: 0.08,
             tool_m: 0.075,
-            q_min_rad: [d(-170.0), d(-100.0), d(-160.0), d(-190.0), d(-120.0), d(-360.0)],
+            q_min_rad: [
+                d(-170.0),
+                d(-100.0),
+                d(-160.0),
+                d(-190.0),
+                d(-120.0),
+                d(-360.0),
+            ],
             q_max_rad: [d(170.0), d(135.0), d(160.0), d(190.0), d(120.0), d(360.0)],
             qd_max_rad_s: [3.4, 2.8, 3.4, 5.2, 5.2, 7.0],
             qdd_max_rad_s2: [10.0, 8.0, 10.0, 20.0, 20.0, 25.0],
@@ -96,7 +103,10 @@ impl ArmParams {
         let w = e + r03 * Vector3::new(self.a2_m, 0.0, self.c3_m);
         let r06 = r03 * rz(q[3]) * ry(q[4]) * rz(q[5]);
         let f = w + r06 * Vector3::new(0.0, 0.0, self.c4_m);
-        Isometry3::from_parts(Translation3::from(f), UnitQuaternion::from_rotation_matrix(&r06))
+        Isometry3::from_parts(
+            Translation3::from(f),
+            UnitQuaternion::from_rotation_matrix(&r06),
+        )
     }
 
     /// TCP pose in the base frame: flange * Trans(0, 0, tool).
@@ -159,9 +169,10 @@ impl ArmParams {
 
     /// The IK solution nearest to `reference` (largest joint travel weighted by joint speed).
     pub fn ik_nearest(&self, pose_base_tcp: &Isometry3<f64>, reference: &Joints) -> Option<Joints> {
-        self.ik_tcp(pose_base_tcp)
-            .into_iter()
-            .min_by(|a, b| self.travel_s(reference, a).total_cmp(&self.travel_s(reference, b)))
+        self.ik_tcp(pose_base_tcp).into_iter().min_by(|a, b| {
+            self.travel_s(reference, a)
+                .total_cmp(&self.travel_s(reference, b))
+        })
     }
 
     /// Slowest single-joint travel time at full speed, max_i |dq_i| / qd_max_i, s (a cheap distance).

@@ -112,8 +112,12 @@ fn nv(v: Vector) -> Vector3<f64> {
 /// A parry mesh of the part with pseudo-normals, so inside/outside tests work.
 pub fn solid_mesh(part: &Part) -> ParryMesh {
     let vertices = part.mesh.vertices_m.iter().map(vp).collect();
-    ParryMesh::with_flags(vertices, part.mesh.triangles.clone(), TriMeshFlags::ORIENTED)
-        .unwrap_or_else(|e| unreachable!("validated mesh refused by parry: {e:?}"))
+    ParryMesh::with_flags(
+        vertices,
+        part.mesh.triangles.clone(),
+        TriMeshFlags::ORIENTED,
+    )
+    .unwrap_or_else(|e| unreachable!("validated mesh refused by parry: {e:?}"))
 }
 
 /// True when the gripper at `pose_part_tcp` and `opening_m` overlaps the part.
@@ -137,7 +141,12 @@ pub fn gripper_hits_part(
 
 /// The pads' constraint: extent of the part's faces lying flat on either jaw (within 3 deg and
 /// 0.3 mm of the jaw plane), clipped to the pad, along TCP x and z.
-fn pad_constraint(part: &Part, gripper: &Gripper, pose_part_tcp: &Isometry3<f64>, width_m: f64) -> PadConstraint {
+fn pad_constraint(
+    part: &Part,
+    gripper: &Gripper,
+    pose_part_tcp: &Isometry3<f64>,
+    width_m: f64,
+) -> PadConstraint {
     let inv = pose_part_tcp.inverse();
     let (x_half, z_lo, z_hi) = (
         gripper.finger_width_m / 2.0,
@@ -154,11 +163,17 @@ fn pad_constraint(part: &Part, gripper: &Gripper, pose_part_tcp: &Isometry3<f64>
             continue;
         }
         let c = part.mesh.corners(t).map(|p| inv * p);
-        if c.iter().any(|p| (p.y - side * width_m / 2.0).abs() > 3.0e-4) {
+        if c.iter()
+            .any(|p| (p.y - side * width_m / 2.0).abs() > 3.0e-4)
+        {
             continue;
         }
-        let (tx0, tx1) = c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p.x), a.1.max(p.x)));
-        let (tz0, tz1) = c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| (a.0.min(p.z), a.1.max(p.z)));
+        let (tx0, tx1) = c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
+            (a.0.min(p.x), a.1.max(p.x))
+        });
+        let (tz0, tz1) = c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
+            (a.0.min(p.z), a.1.max(p.z))
+        });
         let (x0, x1) = (tx0.max(-x_half), tx1.min(x_half));
         let (z0, z1) = (tz0.max(z_lo), tz1.min(z_hi));
         if x0 <= x1 && z0 <= z1 {
@@ -189,9 +204,15 @@ fn diverse_pairs(pairs: Vec<ContactPair>, params: &GraspParams) -> Vec<ContactPa
     let cos_dedup = params.dedup_angle_rad.cos();
     let mut groups: Vec<Vec<ContactPair>> = Vec::new();
     for c in pairs {
-        match groups.iter_mut().find(|g| g[0].axis.dot(&c.axis).abs() > cos_dedup) {
+        match groups
+            .iter_mut()
+            .find(|g| g[0].axis.dot(&c.axis).abs() > cos_dedup)
+        {
             Some(g) => {
-                if !g.iter().any(|k| (k.centre - c.centre).norm() < params.dedup_distance_m) {
+                if !g
+                    .iter()
+                    .any(|k| (k.centre - c.centre).norm() < params.dedup_distance_m)
+                {
                     g.push(c);
                 }
             }
@@ -221,12 +242,20 @@ fn diverse_pairs(pairs: Vec<ContactPair>, params: &GraspParams) -> Vec<ContactPa
 }
 
 /// Samples the antipodal, collision-free grasps of `part` for `gripper`.
-pub fn sample_grasps(part: &Part, gripper: &Gripper, params: &GraspParams) -> Result<Vec<Grasp>, GraspError> {
+pub fn sample_grasps(
+    part: &Part,
+    gripper: &Gripper,
+    params: &GraspParams,
+) -> Result<Vec<Grasp>, GraspError> {
     let check = |name, value: f64, ok: bool, expected| {
         if ok && value.is_finite() {
             Ok(())
         } else {
-            Err(GraspError::BadParameter { name, value, expected })
+            Err(GraspError::BadParameter {
+                name,
+                value,
+                expected,
+            })
         }
     };
     check("samples", params.samples as f64, params.samples > 0, "> 0")?;
@@ -244,7 +273,9 @@ pub fn sample_grasps(part: &Part, gripper: &Gripper, params: &GraspParams) -> Re
     )?;
     let solid = solid_mesh(part);
     let mesh = &part.mesh;
-    let areas: Vec<f64> = (0..mesh.triangles.len()).map(|t| mesh.area_normal(t).norm()).collect();
+    let areas: Vec<f64> = (0..mesh.triangles.len())
+        .map(|t| mesh.area_normal(t).norm())
+        .collect();
     let total: f64 = areas.iter().sum();
     let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(params.seed);
     let cos_fc = params.friction_cone_rad.cos();
@@ -294,18 +325,30 @@ pub fn sample_grasps(part: &Part, gripper: &Gripper, params: &GraspParams) -> Re
     }
     pairs.sort_by(|a, b| b.alignment.total_cmp(&a.alignment));
     let kept = diverse_pairs(pairs, params);
-    let steps = (std::f64::consts::TAU / params.rotation_step_rad).round().max(1.0) as usize;
+    let steps = (std::f64::consts::TAU / params.rotation_step_rad)
+        .round()
+        .max(1.0) as usize;
     let mut grasps = Vec::new();
     for (ci, c) in kept.iter().enumerate() {
         let y = c.axis;
-        let helper = if y.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+        let helper = if y.x.abs() < 0.9 {
+            Vector3::x()
+        } else {
+            Vector3::y()
+        };
         let z0 = y.cross(&helper).normalize();
         for k in 0..steps {
-            let rot = Rotation3::from_axis_angle(&nalgebra::Unit::new_unchecked(y), k as f64 * params.rotation_step_rad);
+            let rot = Rotation3::from_axis_angle(
+                &nalgebra::Unit::new_unchecked(y),
+                k as f64 * params.rotation_step_rad,
+            );
             let z = rot * z0;
             let x = y.cross(&z);
             let r = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z]));
-            let pose = Isometry3::from_parts(c.centre.coords.into(), UnitQuaternion::from_rotation_matrix(&r));
+            let pose = Isometry3::from_parts(
+                c.centre.coords.into(),
+                UnitQuaternion::from_rotation_matrix(&r),
+            );
             let opening = gripper.approach_opening_m(c.width);
             if gripper_hits_part(gripper, &solid, &pose, opening) {
                 continue;

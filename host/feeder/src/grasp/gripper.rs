@@ -67,7 +67,11 @@ impl GripperBox {
         std::array::from_fn(|i| {
             let s = |b: usize| if i >> b & 1 == 1 { 1.0 } else { -1.0 };
             self.pose_tcp_box
-                * Point3::new(s(0) * self.half_m.x, s(1) * self.half_m.y, s(2) * self.half_m.z)
+                * Point3::new(
+                    s(0) * self.half_m.x,
+                    s(1) * self.half_m.y,
+                    s(2) * self.half_m.z,
+                )
         })
     }
 }

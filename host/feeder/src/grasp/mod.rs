@@ -27,14 +27,24 @@ mod tests {
             // The frame is orthonormal and right-handed.
             let r = g.pose_part_tcp.rotation.to_rotation_matrix();
             assert_relative_eq!(r.matrix().determinant(), 1.0, epsilon = 1e-9);
-            assert!(!antipodal::gripper_hits_part(&gripper, &solid, &g.pose_part_tcp, g.opening_m));
+            assert!(!antipodal::gripper_hits_part(
+                &gripper,
+                &solid,
+                &g.pose_part_tcp,
+                g.opening_m
+            ));
             // The jaws at the part's width would touch the contact points: closing further collides.
-            assert!(antipodal::gripper_hits_part(&gripper, &solid, &g.pose_part_tcp, g.width_m * 0.9));
+            assert!(antipodal::gripper_hits_part(
+                &gripper,
+                &solid,
+                &g.pose_part_tcp,
+                g.width_m * 0.9
+            ));
         }
         // Across the 10 mm thickness between the two big faces the pads lie flat and block rotations.
-        assert!(grasps
-            .iter()
-            .any(|g| (g.width_m - 0.010).abs() < 1e-6 && g.pads.blocks_rot_x && g.pads.blocks_rot_z));
+        assert!(grasps.iter().any(|g| (g.width_m - 0.010).abs() < 1e-6
+            && g.pads.blocks_rot_x
+            && g.pads.blocks_rot_z));
     }
 
     #[test]
@@ -46,7 +56,10 @@ mod tests {
         };
         assert!(matches!(
             sample_grasps(&part, &Gripper::default(), &p),
-            Err(GraspError::BadParameter { name: "friction_cone_rad", .. })
+            Err(GraspError::BadParameter {
+                name: "friction_cone_rad",
+                ..
+            })
         ));
         let tiny = Gripper {
             max_opening_m: 0.001,

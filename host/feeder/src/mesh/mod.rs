@@ -14,6 +14,9 @@ use nalgebra::{Point3, Vector3};
 use std::collections::HashMap;
 use std::path::Path;
 
+/// Raw mesh data read from a file: vertex coordinates in file units and triangle indices.
+pub type RawMesh = (Vec<[f64; 3]>, Vec<[u32; 3]>);
+
 /// Smallest part extent (bounding-box diagonal) accepted, in metres. Smaller means "wrong units".
 pub const MIN_PART_EXTENT_M: f64 = 1.0e-3;
 /// Largest part extent (bounding-box diagonal) accepted, in metres. Larger means "wrong units".
@@ -96,7 +99,9 @@ pub enum MeshError {
         vertex: usize,
     },
     /// A triangle refers to a vertex that does not exist.
-    #[error("triangle {triangle} refers to vertex {index}, but the mesh has {vertex_count} vertices")]
+    #[error(
+        "triangle {triangle} refers to vertex {index}, but the mesh has {vertex_count} vertices"
+    )]
     IndexOutOfRange {
         /// Triangle index.
         triangle: usize,
@@ -132,7 +137,9 @@ pub enum MeshError {
         count: usize,
     },
     /// The enclosed volume is negative: the triangles wind inwards.
-    #[error("the mesh encloses a negative volume ({volume_m3:.3e} m^3): triangles are wound inside-out")]
+    #[error(
+        "the mesh encloses a negative volume ({volume_m3:.3e} m^3): triangles are wound inside-out"
+    )]
     InsideOut {
         /// Signed volume in cubic metres.
         volume_m3: f64,
@@ -252,10 +259,7 @@ impl TriMesh {
             return Err(MeshError::NonFinite { vertex: i });
         }
         for (t, tri) in self.triangles.iter().enumerate() {
-            if let Some(&index) = tri
-                .iter()
-                .find(|&&i| i as usize >= self.vertices_m.len())
-            {
+            if let Some(&index) = tri.iter().find(|&&i| i as usize >= self.vertices_m.len()) {
                 return Err(MeshError::IndexOutOfRange {
                     triangle: t,
                     index,
@@ -414,7 +418,10 @@ mod tests {
         for t in &mut flipped.triangles {
             t.swap(1, 2);
         }
-        assert!(matches!(flipped.validate(), Err(MeshError::InsideOut { .. })));
+        assert!(matches!(
+            flipped.validate(),
+            Err(MeshError::InsideOut { .. })
+        ));
         let mut doubled = c.clone();
         doubled.triangles.push(c.triangles[0]);
         assert!(matches!(
@@ -423,7 +430,10 @@ mod tests {
         ));
         let mut degenerate = c.clone();
         degenerate.vertices_m[1] = degenerate.vertices_m[0];
-        assert!(matches!(degenerate.validate(), Err(MeshError::ZeroArea { .. })));
+        assert!(matches!(
+            degenerate.validate(),
+            Err(MeshError::ZeroArea { .. })
+        ));
         let mut nan = c.clone();
         nan.vertices_m[3].x = f64::NAN;
         assert_eq!(nan.validate(), Err(MeshError::NonFinite { vertex: 3 }));
@@ -450,6 +460,9 @@ mod tests {
     #[test]
     fn units_parse() {
         assert_eq!("mm".parse::<LengthUnit>(), Ok(LengthUnit::Millimetre));
-        assert!(matches!("furlong".parse::<LengthUnit>(), Err(MeshError::UnknownUnit(_))));
+        assert!(matches!(
+            "furlong".parse::<LengthUnit>(),
+            Err(MeshError::UnknownUnit(_))
+        ));
     }
 }

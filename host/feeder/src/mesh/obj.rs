@@ -1,11 +1,11 @@
 //! Wavefront OBJ through `tobj` (all objects of the file form one part).
 
-use super::MeshError;
+use super::{MeshError, RawMesh};
 use std::path::Path;
 
 /// Reads an OBJ file: vertex coordinates in file units (unscaled) and triangles (polygons are
 /// fan-triangulated by `tobj`). Every object and group in the file is merged into one mesh.
-pub fn read_obj(path: &Path) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3]>), MeshError> {
+pub fn read_obj(path: &Path) -> Result<RawMesh, MeshError> {
     let file = std::fs::File::open(path).map_err(|e| MeshError::Io {
         path: path.display().to_string(),
         reason: e.to_string(),
@@ -15,19 +15,17 @@ pub fn read_obj(path: &Path) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3]>), MeshError
         single_index: false,
         ignore_points: true,
         ignore_lines: true,
-        ..Default::default()
     };
     let parse = |reason: String| MeshError::Parse {
         path: path.display().to_string(),
         format: "OBJ",
         reason,
     };
-    let (models, _materials) = tobj::load_obj_buf(
-        &mut std::io::BufReader::new(file),
-        &options,
-        |_| Err(tobj::LoadError::OpenFileFailed),
-    )
-    .map_err(|e| parse(e.to_string()))?;
+    let (models, _materials) =
+        tobj::load_obj_buf(&mut std::io::BufReader::new(file), &options, |_| {
+            Err(tobj::LoadError::OpenFileFailed)
+        })
+        .map_err(|e| parse(e.to_string()))?;
     let mut vertices = Vec::new();
     let mut triangles = Vec::new();
     for model in &models {

@@ -1,11 +1,11 @@
 //! STL (binary and ASCII) through `stl_io`.
 
-use super::{MeshError, TriMesh};
+use super::{MeshError, RawMesh, TriMesh};
 use std::path::Path;
 
 /// Reads an STL file: vertex coordinates in file units (unscaled) and triangles. Vertices with
 /// bit-identical coordinates are merged, so a watertight STL yields a closed indexed mesh.
-pub fn read_stl(path: &Path) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3]>), MeshError> {
+pub fn read_stl(path: &Path) -> Result<RawMesh, MeshError> {
     let io = |e: std::io::Error| MeshError::Io {
         path: path.display().to_string(),
         reason: e.to_string(),

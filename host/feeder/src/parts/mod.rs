@@ -64,10 +64,7 @@ impl Part {
 
     /// Reads a part from an STL or OBJ file in `unit`.
     pub fn read(path: &Path, unit: LengthUnit) -> Result<Self, MeshError> {
-        let name = path
-            .file_stem()
-            .and_then(|s| s.to_str())
-            .unwrap_or("part");
+        let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("part");
         Ok(Part::from_mesh(name, TriMesh::read(path, unit)?))
     }
 
@@ -202,7 +199,11 @@ fn layers(name: &str) -> Option<Vec<Layer>> {
             (circle([0.0, 0.0], 2.0 * MM, 12), 6.0),
         ]),
         // 14 mm cylinder, 16 long, with a 3 x 4 slot along its length.
-        "cylinder_slot" => extrusion(slotted_circle(7.0 * MM, 3.0 * MM, 4.0 * MM, 20), vec![], 16.0),
+        "cylinder_slot" => extrusion(
+            slotted_circle(7.0 * MM, 3.0 * MM, 4.0 * MM, 20),
+            vec![],
+            16.0,
+        ),
         // 20 x 14 x 10 box with two notches of different sizes on adjacent sides.
         "box_notched" => extrusion(
             mm(&[
@@ -274,7 +275,11 @@ mod tests {
             let (lo, hi) = part.mesh.aabb_m();
             let size = hi - lo;
             let largest = size.max();
-            assert!((0.005..=0.05).contains(&largest), "{}: {largest}", part.name);
+            assert!(
+                (0.005..=0.05).contains(&largest),
+                "{}: {largest}",
+                part.name
+            );
             // Origin at the centre of mass.
             let com = part.mesh.mass_properties().com_part_m;
             assert!(com.coords.norm() < 1e-9, "{}", part.name);

@@ -154,7 +154,10 @@ pub fn stacked_prism(layers: &[Layer]) -> Result<TriMesh, PartError> {
             layer: i,
             reason: reason.to_string(),
         };
-        if !(l.z1_m > l.z0_m) || !l.z0_m.is_finite() || !l.z1_m.is_finite() {
+        if l.z1_m.partial_cmp(&l.z0_m) != Some(std::cmp::Ordering::Greater)
+            || !l.z0_m.is_finite()
+            || !l.z1_m.is_finite()
+        {
             return Err(bad("its top must be above its bottom"));
         }
         if l.outline.len() < 3 || signed_area(&l.outline) <= 0.0 {

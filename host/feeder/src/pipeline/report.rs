@@ -37,7 +37,10 @@ fn plot_err(path: &Path) -> impl Fn(String) -> ReportError + '_ {
 }
 
 /// Per-part statistics: (name, tries, kitted, mean 2-sigma kitting error in mm, robust plans).
-pub fn per_part(result: &PipelineResult, names: &[String]) -> Vec<(String, usize, usize, f64, usize)> {
+pub fn per_part(
+    result: &PipelineResult,
+    names: &[String],
+) -> Vec<(String, usize, usize, f64, usize)> {
     names
         .iter()
         .enumerate()
@@ -50,19 +53,35 @@ pub fn per_part(result: &PipelineResult, names: &[String]) -> Vec<(String, usize
                 .filter(|e| e.is_finite())
                 .collect();
             let mean = errs.iter().sum::<f64>() / errs.len().max(1) as f64 * 1e3;
-            (n.clone(), rs.len(), kitted, mean, rs.iter().filter(|r| r.robust).count())
+            (
+                n.clone(),
+                rs.len(),
+                kitted,
+                mean,
+                rs.iter().filter(|r| r.robust).count(),
+            )
         })
         .collect()
 }
 
 /// Bar chart of per-part success rates (SVG).
-pub fn plot_success(path: &Path, rows: &[(String, usize, usize, f64, usize)], overall: f64) -> Result<(), ReportError> {
+pub fn plot_success(
+    path: &Path,
+    rows: &[(String, usize, usize, f64, usize)],
+    overall: f64,
+) -> Result<(), ReportError> {
     let root = SVGBackend::new(path, (900, 420)).into_drawing_area();
     let e = plot_err(path);
     root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
     let n = rows.len();
     let mut chart = ChartBuilder::on(&root)
-        .caption(format!("Kitting success per part (all: {:.1} %, paper 90.6 %)", overall * 100.0), ("sans-serif", 18))
+        .caption(
+            format!(
+                "Kitting success per part (all: {:.1} %, paper 90.6 %)",
+                overall * 100.0
+            ),
+            ("sans-serif", 18),
+        )
         .margin(10)
         .x_label_area_size(90)
         .y_label_area_size(50)
@@ -82,11 +101,17 @@ pub fn plot_success(path: &Path, rows: &[(String, usize, usize, f64, usize)], ov
     chart
         .draw_series(rows.iter().enumerate().map(|(i, r)| {
             let v = 100.0 * r.2 as f64 / r.1.max(1) as f64;
-            Rectangle::new([(i as f64 + 0.15, 0.0), (i as f64 + 0.85, v)], BLUE.mix(0.7).filled())
+            Rectangle::new(
+                [(i as f64 + 0.15, 0.0), (i as f64 + 0.85, v)],
+                BLUE.mix(0.7).filled(),
+            )
         }))
         .map_err(|x| e(x.to_string()))?;
     chart
-        .draw_series(LineSeries::new([(0.0, 90.6), (n as f64, 90.6)], RED.stroke_width(2)))
+        .draw_series(LineSeries::new(
+            [(0.0, 90.6), (n as f64, 90.6)],
+            RED.stroke_width(2),
+        ))
         .map_err(|x| e(x.to_string()))?
         .label("paper, system total 90.6 %")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED));
@@ -107,7 +132,10 @@ pub fn plot_mpph(path: &Path, system: f64, isolation: f64) -> Result<(), ReportE
     root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
     let top = system.max(isolation).max(paper::MPPH_ISOLATION) * 1.15;
     let mut chart = ChartBuilder::on(&root)
-        .caption("Mean picks per hour: simulation vs paper", ("sans-serif", 18))
+        .caption(
+            "Mean picks per hour: simulation vs paper",
+            ("sans-serif", 18),
+        )
         .margin(10)
         .x_label_area_size(40)
         .y_label_area_size(60)
@@ -117,7 +145,13 @@ pub fn plot_mpph(path: &Path, system: f64, isolation: f64) -> Result<(), ReportE
         .configure_mesh()
         .disable_x_mesh()
         .x_labels(2)
-        .x_label_formatter(&|x| if *x < 1.0 { "system total".into() } else { "bin picking only".into() })
+        .x_label_formatter(&|x| {
+            if *x < 1.0 {
+                "system total".into()
+            } else {
+                "bin picking only".into()
+            }
+        })
         .y_desc("MPPH")
         .draw()
         .map_err(|x| e(x.to_string()))?;
@@ -128,14 +162,19 @@ pub fn plot_mpph(path: &Path, system: f64, isolation: f64) -> Result<(), ReportE
         (1.5, paper::MPPH_ISOLATION, RED),
     ];
     chart
-        .draw_series(bars.iter().map(|&(x, v, c)| Rectangle::new([(x, 0.0), (x + 0.35, v)], c.mix(0.7).filled())))
+        .draw_series(
+            bars.iter()
+                .map(|&(x, v, c)| Rectangle::new([(x, 0.0), (x + 0.35, v)], c.mix(0.7).filled())),
+        )
         .map_err(|x| e(x.to_string()))?;
     for (label, c) in [("simulation (ours)", BLUE), ("paper (Table I)", RED)] {
         chart
             .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())
             .map_err(|x| e(x.to_string()))?
             .label(label)
-            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], c.mix(0.7).filled()));
+            .legend(move |(x, y)| {
+                Rectangle::new([(x, y - 5), (x + 15, y + 5)], c.mix(0.7).filled())
+            });
     }
     chart
         .configure_series_labels()
@@ -148,13 +187,21 @@ pub fn plot_mpph(path: &Path, system: f64, isolation: f64) -> Result<(), ReportE
 }
 
 /// Gantt chart of the arms' activities over the first `window_s` seconds (SVG).
-pub fn plot_timeline(path: &Path, result: &PipelineResult, arm_names: &[String], window_s: f64) -> Result<(), ReportError> {
+pub fn plot_timeline(
+    path: &Path,
+    result: &PipelineResult,
+    arm_names: &[String],
+    window_s: f64,
+) -> Result<(), ReportError> {
     let root = SVGBackend::new(path, (1000, 320)).into_drawing_area();
     let e = plot_err(path);
     root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
     let n = arm_names.len();
     let mut chart = ChartBuilder::on(&root)
-        .caption(format!("Arm activity, first {window_s:.0} s"), ("sans-serif", 18))
+        .caption(
+            format!("Arm activity, first {window_s:.0} s"),
+            ("sans-serif", 18),
+        )
         .margin(10)
         .x_label_area_size(35)
         .y_label_area_size(120)
@@ -163,7 +210,12 @@ pub fn plot_timeline(path: &Path, result: &PipelineResult, arm_names: &[String],
     chart
         .configure_mesh()
         .y_labels(n)
-        .y_label_formatter(&|y| arm_names.get(y.floor() as usize).cloned().unwrap_or_default())
+        .y_label_formatter(&|y| {
+            arm_names
+                .get(y.floor() as usize)
+                .cloned()
+                .unwrap_or_default()
+        })
         .x_desc("time [s]")
         .draw()
         .map_err(|x| e(x.to_string()))?;
@@ -183,7 +235,10 @@ pub fn plot_timeline(path: &Path, result: &PipelineResult, arm_names: &[String],
                 .filter(|a| a.start_s < window_s && a.end_s > a.start_s)
                 .map(|a| {
                     let y = a.arm as f64;
-                    Rectangle::new([(a.start_s, y + 0.15), (a.end_s.min(window_s), y + 0.85)], colour(a.what).filled())
+                    Rectangle::new(
+                        [(a.start_s, y + 0.15), (a.end_s.min(window_s), y + 0.85)],
+                        colour(a.what).filled(),
+                    )
                 }),
         )
         .map_err(|x| e(x.to_string()))?;
@@ -192,7 +247,13 @@ pub fn plot_timeline(path: &Path, result: &PipelineResult, arm_names: &[String],
 
 /// Error traces (2-sigma worst-vertex displacement after each operation) of the two-handover and the
 /// single-arm plan, with the 1 mm kitting accuracy (SVG).
-pub fn plot_uncertainty(path: &Path, part: &str, two: &[TraceEntry], single: &[TraceEntry], clearance_m: f64) -> Result<(), ReportError> {
+pub fn plot_uncertainty(
+    path: &Path,
+    part: &str,
+    two: &[TraceEntry],
+    single: &[TraceEntry],
+    clearance_m: f64,
+) -> Result<(), ReportError> {
     let root = SVGBackend::new(path, (900, 440)).into_drawing_area();
     let e = plot_err(path);
     root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
@@ -204,7 +265,10 @@ pub fn plot_uncertainty(path: &Path, part: &str, two: &[TraceEntry], single: &[T
         .fold(clearance_m * 1e3, f64::max)
         * 1.2;
     let mut chart = ChartBuilder::on(&root)
-        .caption(format!("Pose error along the plan: {part}"), ("sans-serif", 18))
+        .caption(
+            format!("Pose error along the plan: {part}"),
+            ("sans-serif", 18),
+        )
         .margin(10)
         .x_label_area_size(40)
         .y_label_area_size(60)
@@ -216,8 +280,15 @@ pub fn plot_uncertainty(path: &Path, part: &str, two: &[TraceEntry], single: &[T
         .y_desc("2-sigma worst-point error [mm]")
         .draw()
         .map_err(|x| e(x.to_string()))?;
-    for (trace, colour, name) in [(two, BLUE, "four arms, two perpendicular handovers"), (single, RED, "single arm, surface regrasps")] {
-        let pts: Vec<(f64, f64)> = trace.iter().enumerate().map(|(i, t)| (i as f64, t.error_2sigma_m * 1e3)).collect();
+    for (trace, colour, name) in [
+        (two, BLUE, "four arms, two perpendicular handovers"),
+        (single, RED, "single arm, surface regrasps"),
+    ] {
+        let pts: Vec<(f64, f64)> = trace
+            .iter()
+            .enumerate()
+            .map(|(i, t)| (i as f64, t.error_2sigma_m * 1e3))
+            .collect();
         chart
             .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))
             .map_err(|x| e(x.to_string()))?
@@ -228,13 +299,20 @@ pub fn plot_uncertainty(path: &Path, part: &str, two: &[TraceEntry], single: &[T
             .map_err(|x| e(x.to_string()))?;
         chart
             .draw_series(trace.iter().enumerate().map(|(i, t)| {
-                Text::new(t.label.clone(), (i as f64, t.error_2sigma_m * 1e3 + top * 0.03), ("sans-serif", 11).into_font().color(&colour))
+                Text::new(
+                    t.label.clone(),
+                    (i as f64, t.error_2sigma_m * 1e3 + top * 0.03),
+                    ("sans-serif", 11).into_font().color(&colour),
+                )
             }))
             .map_err(|x| e(x.to_string()))?;
     }
     let c = clearance_m * 1e3;
     chart
-        .draw_series(LineSeries::new([(-0.2, c), (n as f64, c)], BLACK.stroke_width(1)))
+        .draw_series(LineSeries::new(
+            [(-0.2, c), (n as f64, c)],
+            BLACK.stroke_width(1),
+        ))
         .map_err(|x| e(x.to_string()))?
         .label("kitting accuracy (tray clearance)")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
@@ -249,14 +327,26 @@ pub fn plot_uncertainty(path: &Path, part: &str, two: &[TraceEntry], single: &[T
 }
 
 /// Kitting error of both plans against the pick slip, with the tray clearance (SVG).
-pub fn plot_slip_sweep(path: &Path, part: &str, rows: &[(f64, f64, f64)], clearance_m: f64) -> Result<(), ReportError> {
+pub fn plot_slip_sweep(
+    path: &Path,
+    part: &str,
+    rows: &[(f64, f64, f64)],
+    clearance_m: f64,
+) -> Result<(), ReportError> {
     let root = SVGBackend::new(path, (760, 440)).into_drawing_area();
     let e = plot_err(path);
     root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
     let x1 = rows.iter().map(|r| r.0 * 1e3).fold(0.0, f64::max);
-    let y1 = rows.iter().map(|r| r.2.max(r.1) * 1e3).fold(clearance_m * 1e3, f64::max) * 1.15;
+    let y1 = rows
+        .iter()
+        .map(|r| r.2.max(r.1) * 1e3)
+        .fold(clearance_m * 1e3, f64::max)
+        * 1.15;
     let mut chart = ChartBuilder::on(&root)
-        .caption(format!("Kitting error vs slip of the pick off the surface: {part}"), ("sans-serif", 18))
+        .caption(
+            format!("Kitting error vs slip of the pick off the surface: {part}"),
+            ("sans-serif", 18),
+        )
         .margin(10)
         .x_label_area_size(40)
         .y_label_area_size(60)
@@ -269,9 +359,23 @@ pub fn plot_slip_sweep(path: &Path, part: &str, rows: &[(f64, f64, f64)], cleara
         .draw()
         .map_err(|x| e(x.to_string()))?;
     let series = [
-        ("four arms, two perpendicular handovers", BLUE, rows.iter().map(|r| (r.0 * 1e3, r.1 * 1e3)).collect::<Vec<_>>()),
-        ("single arm", RED, rows.iter().map(|r| (r.0 * 1e3, r.2 * 1e3)).collect()),
-        ("tray clearance", BLACK, vec![(0.0, clearance_m * 1e3), (x1, clearance_m * 1e3)]),
+        (
+            "four arms, two perpendicular handovers",
+            BLUE,
+            rows.iter()
+                .map(|r| (r.0 * 1e3, r.1 * 1e3))
+                .collect::<Vec<_>>(),
+        ),
+        (
+            "single arm",
+            RED,
+            rows.iter().map(|r| (r.0 * 1e3, r.2 * 1e3)).collect(),
+        ),
+        (
+            "tray clearance",
+            BLACK,
+            vec![(0.0, clearance_m * 1e3), (x1, clearance_m * 1e3)],
+        ),
     ];
     for (name, colour, pts) in series {
         chart
@@ -309,18 +413,45 @@ pub fn markdown(
         result.duration_s
     );
     let _ = writeln!(s, "| figure | simulation (ours) | paper |\n|---|---|---|");
-    let _ = writeln!(s, "| MPPH, system total | {:.0} | {:.0} |", result.mpph(), paper::MPPH_SYSTEM);
-    let _ = writeln!(s, "| MPPH, bin picking only | {:.0} | {:.0} |", isolation.mpph(), paper::MPPH_ISOLATION);
-    let _ = writeln!(s, "| success rate, system total | {:.1} % | {:.1} % |", result.success_rate() * 100.0, paper::SUCCESS_SYSTEM * 100.0);
-    let _ = writeln!(s, "| success rate, bin picking only | {:.1} % | {:.1} % |", iso_success * 100.0, paper::SUCCESS_ISOLATION * 100.0);
+    let _ = writeln!(
+        s,
+        "| MPPH, system total | {:.0} | {:.0} |",
+        result.mpph(),
+        paper::MPPH_SYSTEM
+    );
+    let _ = writeln!(
+        s,
+        "| MPPH, bin picking only | {:.0} | {:.0} |",
+        isolation.mpph(),
+        paper::MPPH_ISOLATION
+    );
+    let _ = writeln!(
+        s,
+        "| success rate, system total | {:.1} % | {:.1} % |",
+        result.success_rate() * 100.0,
+        paper::SUCCESS_SYSTEM * 100.0
+    );
+    let _ = writeln!(
+        s,
+        "| success rate, bin picking only | {:.1} % | {:.1} % |",
+        iso_success * 100.0,
+        paper::SUCCESS_ISOLATION * 100.0
+    );
     let _ = writeln!(
         s,
         "| cycle time (bottleneck arm busy time per part) | {:.1} s | {:.1} s |",
         result.bottleneck_cycle_s(),
         paper::CYCLE_TIME_S
     );
-    let _ = writeln!(s, "| mean interval between parts leaving the line | {:.1} s | - |\n", result.mean_interval_s());
-    let _ = writeln!(s, "![MPPH](mpph.svg)\n\n![success](success.svg)\n\n![timeline](timeline.svg)\n");
+    let _ = writeln!(
+        s,
+        "| mean interval between parts leaving the line | {:.1} s | - |\n",
+        result.mean_interval_s()
+    );
+    let _ = writeln!(
+        s,
+        "![MPPH](mpph.svg)\n\n![success](success.svg)\n\n![timeline](timeline.svg)\n"
+    );
     if let Some((part, two, single, crossing)) = uncertainty {
         let _ = writeln!(
             s,

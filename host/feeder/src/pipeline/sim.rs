@@ -164,12 +164,22 @@ pub struct PipelineResult {
 impl PipelineResult {
     /// Kitted parts per hour (Mean Picks Per Hour of the whole system).
     pub fn mpph(&self) -> f64 {
-        self.records.iter().filter(|r| r.outcome == Outcome::Kitted).count() as f64 * 3600.0 / self.duration_s
+        self.records
+            .iter()
+            .filter(|r| r.outcome == Outcome::Kitted)
+            .count() as f64
+            * 3600.0
+            / self.duration_s
     }
     /// Kitted / parts that reached the surface.
     pub fn success_rate(&self) -> f64 {
-        let done: Vec<_> = self.records.iter().filter(|r| r.done_s <= self.duration_s).collect();
-        done.iter().filter(|r| r.outcome == Outcome::Kitted).count() as f64 / done.len().max(1) as f64
+        let done: Vec<_> = self
+            .records
+            .iter()
+            .filter(|r| r.done_s <= self.duration_s)
+            .collect();
+        done.iter().filter(|r| r.outcome == Outcome::Kitted).count() as f64
+            / done.len().max(1) as f64
     }
     /// Mean time between consecutive parts leaving the pipeline (kitted or lost), s.
     pub fn mean_interval_s(&self) -> f64 {
@@ -215,11 +225,25 @@ pub fn simulate(
         if ok && value.is_finite() {
             Ok(())
         } else {
-            Err(PipelineError::BadParameter { name, value, expected })
+            Err(PipelineError::BadParameter {
+                name,
+                value,
+                expected,
+            })
         }
     };
-    bad("speed_scale", params.speed_scale, params.speed_scale > 0.0 && params.speed_scale <= 1.0, "0 < x <= 1")?;
-    bad("duration_s", params.duration_s, params.duration_s > 0.0, "> 0")?;
+    bad(
+        "speed_scale",
+        params.speed_scale,
+        params.speed_scale > 0.0 && params.speed_scale <= 1.0,
+        "0 < x <= 1",
+    )?;
+    bad(
+        "duration_s",
+        params.duration_s,
+        params.duration_s > 0.0,
+        "> 0",
+    )?;
     for (name, p) in [
         ("p_bin_pick", params.p_bin_pick),
         ("p_surface_pick", params.p_surface_pick),
@@ -272,7 +296,12 @@ pub fn simulate(
     let mut activities = Vec::new();
     let act = |acts: &mut Vec<Activity>, busy: &mut Vec<f64>, arm: usize, s: f64, e: f64, what| {
         busy[arm] += e - s;
-        acts.push(Activity { arm, start_s: s, end_s: e, what });
+        acts.push(Activity {
+            arm,
+            start_s: s,
+            end_s: e,
+            what,
+        });
     };
     let mut surface_free = 0.0f64;
     let mut bin_clear = 0.0f64;
@@ -309,13 +338,31 @@ pub fn simulate(
         }
         let s = t;
         t += iso_m.to_surface_s;
-        act(&mut activities, &mut busy, iso_arm, s, t, "carry to surface");
-        let drop = if isolation_only { t } else { t.max(surface_free) };
+        act(
+            &mut activities,
+            &mut busy,
+            iso_arm,
+            s,
+            t,
+            "carry to surface",
+        );
+        let drop = if isolation_only {
+            t
+        } else {
+            t.max(surface_free)
+        };
         let s = drop;
         let landed = drop + params.open_s;
         act(&mut activities, &mut busy, iso_arm, s, landed, "drop");
         free[iso_arm] = landed + iso_m.home_s;
-        act(&mut activities, &mut busy, iso_arm, landed, free[iso_arm], "return");
+        act(
+            &mut activities,
+            &mut busy,
+            iso_arm,
+            landed,
+            free[iso_arm],
+            "return",
+        );
         progress(landed.min(params.duration_s));
         if isolation_only {
             records.push(PartRecord {
@@ -345,7 +392,8 @@ pub fn simulate(
             .unwrap_or(pl.len() - 1);
         let yaw = rng.random::<f64>() * std::f64::consts::TAU;
         let offset = Vector3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, 0.0) * 0.02;
-        let pose = Translation3::from(surface + offset) * pl[landing].pose_surface_part(0.0, 0.0, yaw);
+        let pose =
+            Translation3::from(surface + offset) * pl[landing].pose_surface_part(0.0, 0.0, yaw);
         let plan = if pl[landing].accepted() {
             graph
                 .plan(&pose, &robust)
@@ -360,7 +408,12 @@ pub fn simulate(
             // The first regrasp arm sweeps the part off the surface.
             let mount = &layout.arms[arm1];
             let s = free[arm1].max(ready);
-            let sweep = 2.0 * mv(mount, &mount.home, &q_drop_like(graph, arm1, &pose).unwrap_or(mount.home));
+            let sweep = 2.0
+                * mv(
+                    mount,
+                    &mount.home,
+                    &q_drop_like(graph, arm1, &pose).unwrap_or(mount.home),
+                );
             free[arm1] = s + sweep;
             act(&mut activities, &mut busy, arm1, s, free[arm1], "sweep off");
             surface_free = free[arm1];
@@ -421,7 +474,9 @@ pub fn simulate(
 
 /// Joints of `arm` above the part (for the sweep), if reachable.
 fn q_drop_like(graph: &RegraspGraph, arm: usize, pose: &Isometry3<f64>) -> Option<Joints> {
-    graph.layout.arms[arm].ik_world(&tool_down(pose.translation.vector + Vector3::new(0.0, 0.0, 0.05)))
+    graph.layout.arms[arm].ik_world(&tool_down(
+        pose.translation.vector + Vector3::new(0.0, 0.0, 0.05),
+    ))
 }
 
 /// Times one plan through the regrasp arms (see the module doc). Returns the outcome (before the
@@ -446,7 +501,10 @@ fn execute(
     let a = nodes[0].arm;
     let home = layout.arms[a].home;
     let s = free[a].max(ready_s);
-    let mut t = s + mv(a, &home, &nodes[0].q_approach) + mv(a, &nodes[0].q_approach, &nodes[0].q) + params.close_s;
+    let mut t = s
+        + mv(a, &home, &nodes[0].q_approach)
+        + mv(a, &nodes[0].q_approach, &nodes[0].q)
+        + params.close_s;
     act(a, s, t, "pick");
     let s = t;
     t += mv(a, &nodes[0].q, &nodes[0].q_approach);
@@ -462,16 +520,22 @@ fn execute(
         match plan.steps[i] {
             StepKind::Transfer | StepKind::Pick => {
                 let s = t;
-                t += mv(holder, &prev.q_approach, &cur.q_approach) + mv(holder, &cur.q_approach, &cur.q);
+                t += mv(holder, &prev.q_approach, &cur.q_approach)
+                    + mv(holder, &cur.q_approach, &cur.q);
                 act(holder, s, t, "transfer");
                 let is_tray = cur.state != usize::MAX
-                    && matches!(graph.states[cur.state].kind, crate::regrasp::StateKind::Tray { .. });
+                    && matches!(
+                        graph.states[cur.state].kind,
+                        crate::regrasp::StateKind::Tray { .. }
+                    );
                 if is_tray {
                     let s = t;
                     t += params.open_s;
                     act(holder, s, t, "kit");
                     let done = t;
-                    free[holder] = t + mv(holder, &cur.q, &cur.q_approach) + mv(holder, &cur.q_approach, &layout.arms[holder].home);
+                    free[holder] = t
+                        + mv(holder, &cur.q, &cur.q_approach)
+                        + mv(holder, &cur.q_approach, &layout.arms[holder].home);
                     act(holder, done, free[holder], "return");
                     return (Outcome::Kitted, done);
                 }
@@ -497,7 +561,9 @@ fn execute(
                 act(r, s, released, "handover (receive)");
                 act(holder, t, released, "handover (give)");
                 let g_home = layout.arms[holder].home;
-                let back = released + mv(holder, &prev.q, &prev.q_approach) + mv(holder, &prev.q_approach, &g_home);
+                let back = released
+                    + mv(holder, &prev.q, &prev.q_approach)
+                    + mv(holder, &prev.q_approach, &g_home);
                 act(holder, released, back, "return");
                 free[holder] = back;
                 holder = r;
@@ -512,4 +578,3 @@ fn execute(
     free[holder] = t;
     (Outcome::KittingFailed, t)
 }
-

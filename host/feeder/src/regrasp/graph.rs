@@ -221,7 +221,9 @@ pub fn axis_rotations() -> Vec<Rotation3<f64>> {
                     let x = axes[i] * si;
                     let y = axes[j] * sj;
                     let z = x.cross(&y);
-                    out.push(Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z])));
+                    out.push(Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[
+                        x, y, z,
+                    ])));
                 }
             }
         }
@@ -264,7 +266,11 @@ pub type NodeKey = (usize, usize, usize);
 
 impl RegraspGraph {
     /// Builds the graph of `model` in `layout`.
-    pub fn build(model: PartModel, layout: CellLayout, params: GraphParams) -> Result<Self, GraphError> {
+    pub fn build(
+        model: PartModel,
+        layout: CellLayout,
+        params: GraphParams,
+    ) -> Result<Self, GraphError> {
         if params.yaw_steps == 0 {
             return Err(GraphError::BadParameter {
                 name: "yaw_steps",
@@ -294,7 +300,11 @@ impl RegraspGraph {
         let mut by_margin: Vec<usize> = (0..model.placements.len())
             .filter(|&i| model.placements[i].accepted())
             .collect();
-        by_margin.sort_by(|&a, &b| model.placements[b].margin.total_cmp(&model.placements[a].margin));
+        by_margin.sort_by(|&a, &b| {
+            model.placements[b]
+                .margin
+                .total_cmp(&model.placements[a].margin)
+        });
         by_margin.truncate(params.max_surface_placements);
         let sp = layout.stations[surface].position_world_m;
         for &placement in &by_margin {
@@ -375,8 +385,14 @@ impl RegraspGraph {
                     continue;
                 }
                 let ids = graph.state_nodes[s].clone();
-                for &a in ids.iter().filter(|&&i| graph.nodes[i as usize].arm == giver) {
-                    for &b in ids.iter().filter(|&&i| graph.nodes[i as usize].arm == receiver) {
+                for &a in ids
+                    .iter()
+                    .filter(|&&i| graph.nodes[i as usize].arm == giver)
+                {
+                    for &b in ids
+                        .iter()
+                        .filter(|&&i| graph.nodes[i as usize].arm == receiver)
+                    {
                         if let Some(e) = graph.handover_edge(a, b) {
                             graph.handovers[a as usize].push(e);
                         }
@@ -390,15 +406,21 @@ impl RegraspGraph {
     /// Station of state `s`.
     pub fn station(&self, s: usize) -> usize {
         match self.states[s].kind {
-            StateKind::Surface { station, .. } | StateKind::Air { station, .. } | StateKind::Tray { station } => {
-                station
-            }
+            StateKind::Surface { station, .. }
+            | StateKind::Air { station, .. }
+            | StateKind::Tray { station } => station,
         }
     }
 
     /// Node for `arm` grasping the part at `pose_world_part` with grasp `g`, if feasible: gripper above
     /// surfaces (and above the tray walls), IK at the grasp and at the approach pose.
-    pub fn make_node(&self, arm: usize, state: usize, g: usize, pose_world_part: &Isometry3<f64>) -> Option<Node> {
+    pub fn make_node(
+        &self,
+        arm: usize,
+        state: usize,
+        g: usize,
+        pose_world_part: &Isometry3<f64>,
+    ) -> Option<Node> {
         let station = if state == usize::MAX {
             self.layout.station_of(StationKind::Surface)?
         } else {
@@ -445,7 +467,13 @@ impl RegraspGraph {
                 let (gi, gj) = (&grasps[i], &grasps[j]);
                 let (ti, tj) = (gi.pose_part_tcp, gj.pose_part_tcp);
                 clear[i * n + j] = !grippers_collide(gripper, &ti, gi.width_m, &tj, gj.opening_m)
-                    && !grippers_collide(gripper, &ti, gi.width_m, &retreat(&tj, self.params.approach_m), gj.opening_m);
+                    && !grippers_collide(
+                        gripper,
+                        &ti,
+                        gi.width_m,
+                        &retreat(&tj, self.params.approach_m),
+                        gj.opening_m,
+                    );
             }
         }
         clear
@@ -471,7 +499,10 @@ impl RegraspGraph {
     pub fn surface_pose(&self, placement: usize, yaw_rad: f64) -> Option<Isometry3<f64>> {
         let s = self.layout.station_of(StationKind::Surface)?;
         let p = self.model.placements.get(placement)?;
-        Some(Translation3::from(self.layout.stations[s].position_world_m.coords) * p.pose_surface_part(0.0, 0.0, yaw_rad))
+        Some(
+            Translation3::from(self.layout.stations[s].position_world_m.coords)
+                * p.pose_surface_part(0.0, 0.0, yaw_rad),
+        )
     }
 
     /// Key of node `id`.

@@ -114,11 +114,17 @@ pub struct Plan {
 impl Plan {
     /// Number of handovers.
     pub fn handovers(&self) -> usize {
-        self.steps.iter().filter(|s| matches!(s, StepKind::Handover { .. })).count()
+        self.steps
+            .iter()
+            .filter(|s| matches!(s, StepKind::Handover { .. }))
+            .count()
     }
     /// Number of surface regrasps.
     pub fn surface_regrasps(&self) -> usize {
-        self.steps.iter().filter(|s| matches!(s, StepKind::SurfaceRegrasp)).count()
+        self.steps
+            .iter()
+            .filter(|s| matches!(s, StepKind::SurfaceRegrasp))
+            .count()
     }
 }
 
@@ -194,7 +200,11 @@ impl Best {
 
 /// Direction bin of a unit axis up to sign (10 deg cells in polar angle and azimuth).
 fn axis_bin(a: &Vector3<f64>) -> u16 {
-    let a = if a.z < 0.0 || (a.z == 0.0 && (a.y < 0.0 || (a.y == 0.0 && a.x < 0.0))) { -a } else { *a };
+    let a = if a.z < 0.0 || (a.z == 0.0 && (a.y < 0.0 || (a.y == 0.0 && a.x < 0.0))) {
+        -a
+    } else {
+        *a
+    };
     let theta = a.z.clamp(-1.0, 1.0).acos(); // 0..pi/2
     let phi = a.y.atan2(a.x) + std::f64::consts::PI; // 0..2pi
     let t = (theta.to_degrees() / 10.0) as u16;
@@ -227,9 +237,12 @@ impl RegraspGraph {
         let n = self.layout.arms.len();
         let mut d = vec![usize::MAX; n];
         let mut frontier: Vec<usize> = (0..n)
-            .filter(|&a| self.states.iter().enumerate().any(|(s, st)| {
-                matches!(st.kind, StateKind::Tray { .. }) && self.layout.serves(a, self.station(s))
-            }))
+            .filter(|&a| {
+                self.states.iter().enumerate().any(|(s, st)| {
+                    matches!(st.kind, StateKind::Tray { .. })
+                        && self.layout.serves(a, self.station(s))
+                })
+            })
             .collect();
         for &a in &frontier {
             d[a] = 0;
@@ -248,21 +261,35 @@ impl RegraspGraph {
     /// Shortest plan from the part resting at `pose_world_part` (on the isolation surface) to the tray:
     /// Weighted A* over labels (module doc) with the admissible, consistent heuristic
     /// h = regrasp_cost * max(handovers the arm is away from the tray, handovers the rule still needs).
-    pub fn plan(&self, pose_world_part: &Isometry3<f64>, opts: &SearchOptions) -> Result<Plan, SearchError> {
+    pub fn plan(
+        &self,
+        pose_world_part: &Isometry3<f64>,
+        opts: &SearchOptions,
+    ) -> Result<Plan, SearchError> {
         let starts = self.start_nodes(pose_world_part);
         if starts.is_empty() {
             return Err(SearchError::NoStartGrasp);
         }
         let n_graph = self.nodes.len();
         let n_all = n_graph + starts.len();
-        let node = |i: usize| if i < n_graph { &self.nodes[i] } else { &starts[i - n_graph] };
+        let node = |i: usize| {
+            if i < n_graph {
+                &self.nodes[i]
+            } else {
+                &starts[i - n_graph]
+            }
+        };
         let key_of = |i: usize| {
             let n = node(i);
             (n.arm, n.state, n.grasp)
         };
         let to_tray = self.handovers_to_tray();
         let h = |arm: usize, stage: u8| {
-            let rule = if opts.robust { 2 - stage.min(2) as usize } else { 0 };
+            let rule = if opts.robust {
+                2 - stage.min(2) as usize
+            } else {
+                0
+            };
             opts.regrasp_cost * to_tray[arm].max(rule) as f64
         };
         let n_grasps = self.model.grasps.len();
@@ -275,16 +302,17 @@ impl RegraspGraph {
             stage2: vec![f64::INFINITY; n_all],
         };
         let mut heap = BinaryHeap::new();
-        let push = |best: &mut Best, labels: &mut Vec<Label>, heap: &mut BinaryHeap<Entry>, l: Label| {
-            let slot = best.slot(&l);
-            if *slot <= l.cost {
-                return;
-            }
-            *slot = l.cost;
-            let f = l.cost + opts.heuristic_weight * h(node(l.node).arm, l.stage);
-            heap.push(Entry(f, labels.len()));
-            labels.push(l);
-        };
+        let push =
+            |best: &mut Best, labels: &mut Vec<Label>, heap: &mut BinaryHeap<Entry>, l: Label| {
+                let slot = best.slot(&l);
+                if *slot <= l.cost {
+                    return;
+                }
+                *slot = l.cost;
+                let f = l.cost + opts.heuristic_weight * h(node(l.node).arm, l.stage);
+                heap.push(Entry(f, labels.len()));
+                labels.push(l);
+            };
         for (k, s) in starts.iter().enumerate() {
             let mount = &self.layout.arms[s.arm];
             let cost = opts.motion_cost_per_s * mount.params.travel_s(&mount.home, &s.q);
@@ -312,7 +340,8 @@ impl RegraspGraph {
                 continue;
             }
             let n = node(l.node);
-            if n.state != usize::MAX && matches!(self.states[n.state].kind, StateKind::Tray { .. }) {
+            if n.state != usize::MAX && matches!(self.states[n.state].kind, StateKind::Tray { .. })
+            {
                 if opts.robust && l.stage != 2 {
                     continue;
                 }
@@ -322,12 +351,12 @@ impl RegraspGraph {
             let from_key = key_of(l.node);
             let relax = |best: &mut Best,
                          labels: &mut Vec<Label>,
-                             heap: &mut BinaryHeap<Entry>,
-                             to: usize,
-                             extra: f64,
-                             stage: u8,
-                             axis: Vector3<f64>,
-                             step: StepKind| {
+                         heap: &mut BinaryHeap<Entry>,
+                         to: usize,
+                         extra: f64,
+                         stage: u8,
+                         axis: Vector3<f64>,
+                         step: StepKind| {
                 if !self.invalid.is_empty() && self.invalid.contains(&(from_key, key_of(to))) {
                     return;
                 }
@@ -355,22 +384,49 @@ impl RegraspGraph {
             // Transfers with the same grasp.
             for &m in &self.arm_grasp_nodes[n.arm * n_grasps + n.grasp] {
                 let m = m as usize;
-                if m == l.node || (n.state != usize::MAX && self.station(self.nodes[m].state) == self.station(n.state)) {
+                if m == l.node
+                    || (n.state != usize::MAX
+                        && self.station(self.nodes[m].state) == self.station(n.state))
+                {
                     continue;
                 }
-                let to_surface = matches!(self.states[self.nodes[m].state].kind, StateKind::Surface { .. });
+                let to_surface = matches!(
+                    self.states[self.nodes[m].state].kind,
+                    StateKind::Surface { .. }
+                );
                 if to_surface && !opts.allow_surface_regrasp {
                     continue;
                 }
                 let stage = if to_surface { 0 } else { l.stage };
-                relax(&mut best, &mut labels, &mut heap, m, 0.0, stage, l.axis, StepKind::Transfer);
+                relax(
+                    &mut best,
+                    &mut labels,
+                    &mut heap,
+                    m,
+                    0.0,
+                    stage,
+                    l.axis,
+                    StepKind::Transfer,
+                );
             }
             // Surface regrasp: right after the part was put down on the surface.
-            if opts.allow_surface_regrasp && is_surface(l.node) && matches!(l.step, StepKind::Transfer) {
+            if opts.allow_surface_regrasp
+                && is_surface(l.node)
+                && matches!(l.step, StepKind::Transfer)
+            {
                 for &m in &self.state_nodes[n.state] {
                     let m = m as usize;
                     if m != l.node && self.nodes[m].arm == n.arm {
-                        relax(&mut best, &mut labels, &mut heap, m, opts.regrasp_cost, 0, Vector3::zeros(), StepKind::SurfaceRegrasp);
+                        relax(
+                            &mut best,
+                            &mut labels,
+                            &mut heap,
+                            m,
+                            opts.regrasp_cost,
+                            0,
+                            Vector3::zeros(),
+                            StepKind::SurfaceRegrasp,
+                        );
                     }
                 }
             }
@@ -387,32 +443,59 @@ impl RegraspGraph {
                         }
                         match l.stage {
                             0 => (1, e.cross_axis_part),
-                            1 if e.cross_axis_part.dot(&l.axis).abs() <= cos_cross => (2, e.cross_axis_part),
+                            1 if e.cross_axis_part.dot(&l.axis).abs() <= cos_cross => {
+                                (2, e.cross_axis_part)
+                            }
                             1 => (1, e.cross_axis_part),
                             _ => (2, e.cross_axis_part),
                         }
                     } else {
                         (l.stage, l.axis)
                     };
-                    relax(&mut best, &mut labels, &mut heap, e.to as usize, opts.regrasp_cost, stage, axis, step);
+                    relax(
+                        &mut best,
+                        &mut labels,
+                        &mut heap,
+                        e.to as usize,
+                        opts.regrasp_cost,
+                        stage,
+                        axis,
+                        step,
+                    );
                 }
             }
         }
-        Err(SearchError::NoPath { robust: opts.robust })
+        Err(SearchError::NoPath {
+            robust: opts.robust,
+        })
     }
 
-    fn reconstruct(&self, labels: &[Label], mut li: usize, starts: &[super::graph::Node], start_pose: &Isometry3<f64>) -> Plan {
+    fn reconstruct(
+        &self,
+        labels: &[Label],
+        mut li: usize,
+        starts: &[super::graph::Node],
+        start_pose: &Isometry3<f64>,
+    ) -> Plan {
         let cost = labels[li].cost;
         let mut nodes = Vec::new();
         let mut steps = Vec::new();
         loop {
             let l = &labels[li];
-            let n = if l.node < self.nodes.len() { &self.nodes[l.node] } else { &starts[l.node - self.nodes.len()] };
+            let n = if l.node < self.nodes.len() {
+                &self.nodes[l.node]
+            } else {
+                &starts[l.node - self.nodes.len()]
+            };
             nodes.push(PlanNode {
                 arm: n.arm,
                 state: n.state,
                 grasp: n.grasp,
-                pose_world_part: if n.state == usize::MAX { *start_pose } else { self.states[n.state].pose_world_part },
+                pose_world_part: if n.state == usize::MAX {
+                    *start_pose
+                } else {
+                    self.states[n.state].pose_world_part
+                },
                 q: n.q,
                 q_approach: n.q_approach,
             });
@@ -463,8 +546,13 @@ impl RegraspGraph {
         let mv = crate::arm::JointMove::plan(&mount.params, &a.q_approach, &b.q_approach, 1.0);
         let g = &self.model.grasps[a.grasp];
         let inv = g.pose_part_tcp.inverse();
-        let mut points: Vec<nalgebra::Point3<f64>> = self.model.hull_part_m.iter().map(|p| inv * p).collect();
-        points.extend(self.model.grasp_corners_part[a.grasp].iter().map(|p| inv * p));
+        let mut points: Vec<nalgebra::Point3<f64>> =
+            self.model.hull_part_m.iter().map(|p| inv * p).collect();
+        points.extend(
+            self.model.grasp_corners_part[a.grasp]
+                .iter()
+                .map(|p| inv * p),
+        );
         crate::arm::cell::lowest_point_along(mount, &mv, &points, 16) >= -1.0e-3
     }
 }
