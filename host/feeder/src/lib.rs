@@ -6,6 +6,7 @@
 pub mod mesh;
 
 pub use mesh::{LengthUnit, MeshError, TriMesh};
+pub mod param;
 pub mod parts;
 
 pub use parts::{catalog, catalog_part, Part, PartError};

@@ -87,15 +87,8 @@ impl Grasp {
 #[non_exhaustive]
 pub enum GraspError {
     /// A parameter is out of range.
-    #[error("grasp parameter {name} = {value} is out of range ({expected})")]
-    BadParameter {
-        /// Parameter name.
-        name: &'static str,
-        /// Its value.
-        value: f64,
-        /// The valid range.
-        expected: &'static str,
-    },
+    #[error(transparent)]
+    BadParameter(#[from] crate::param::ParamError),
     /// No collision-free antipodal grasp fits the jaws.
     #[error("part {0:?} has no collision-free antipodal grasp that fits the jaws")]
     NoGrasp(String),
@@ -247,17 +240,7 @@ pub fn sample_grasps(
     gripper: &Gripper,
     params: &GraspParams,
 ) -> Result<Vec<Grasp>, GraspError> {
-    let check = |name, value: f64, ok: bool, expected| {
-        if ok && value.is_finite() {
-            Ok(())
-        } else {
-            Err(GraspError::BadParameter {
-                name,
-                value,
-                expected,
-            })
-        }
-    };
+    let check = crate::param::check;
     check("samples", params.samples as f64, params.samples > 0, "> 0")?;
     check(
         "friction_cone_rad",

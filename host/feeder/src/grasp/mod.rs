@@ -56,10 +56,10 @@ mod tests {
         };
         assert!(matches!(
             sample_grasps(&part, &Gripper::default(), &p),
-            Err(GraspError::BadParameter {
+            Err(GraspError::BadParameter(crate::param::ParamError {
                 name: "friction_cone_rad",
                 ..
-            })
+            }))
         ));
         let tiny = Gripper {
             max_opening_m: 0.001,

@@ -229,9 +229,9 @@ mod tests {
     use crate::parts::profile::{circle, rect};
     use approx::assert_relative_eq;
 
-    #[test]
-    fn stacked_volume_is_area_times_height() {
-        let layers = vec![
+    /// A 30 x 20 x 4 mm plate with `upper` extruded from 4 to 10 mm on top.
+    fn plate_and(upper: Polygon) -> Vec<Layer> {
+        vec![
             Layer {
                 z0_m: 0.0,
                 z1_m: 0.004,
@@ -241,10 +241,15 @@ mod tests {
             Layer {
                 z0_m: 0.004,
                 z1_m: 0.01,
-                outline: circle([0.01, 0.01], 0.005, 32),
+                outline: upper,
                 holes: vec![],
             },
-        ];
+        ]
+    }
+
+    #[test]
+    fn stacked_volume_is_area_times_height() {
+        let layers = plate_and(circle([0.01, 0.01], 0.005, 32));
         let m = stacked_prism(&layers).unwrap();
         let expected = 0.03 * 0.02 * 0.004 + signed_area(&layers[1].outline) * 0.006;
         assert_relative_eq!(m.mass_properties().volume_m3, expected, max_relative = 1e-9);
@@ -265,20 +270,7 @@ mod tests {
 
     #[test]
     fn touching_layers_are_refused() {
-        let layers = vec![
-            Layer {
-                z0_m: 0.0,
-                z1_m: 0.004,
-                outline: rect(0.0, 0.0, 0.03, 0.02),
-                holes: vec![],
-            },
-            Layer {
-                z0_m: 0.004,
-                z1_m: 0.01,
-                outline: rect(0.0, 0.0, 0.01, 0.01),
-                holes: vec![],
-            },
-        ];
+        let layers = plate_and(rect(0.0, 0.0, 0.01, 0.01));
         assert!(matches!(
             stacked_prism(&layers),
             Err(PartError::BadLayer { layer: 1, .. })

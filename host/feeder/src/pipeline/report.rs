@@ -36,6 +36,38 @@ fn plot_err(path: &Path) -> impl Fn(String) -> ReportError + '_ {
     }
 }
 
+type Chart<'a, 'b> = ChartContext<
+    'a,
+    SVGBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// A white SVG canvas of `size` pixels.
+fn canvas<'a>(
+    path: &'a Path,
+    size: (u32, u32),
+    e: &impl Fn(String) -> ReportError,
+) -> Result<DrawingArea<SVGBackend<'a>, plotters::coord::Shift>, ReportError> {
+    let root = SVGBackend::new(path, size).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
+    Ok(root)
+}
+
+/// The series legend in a framed box at `position`.
+fn legend<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    position: SeriesLabelPosition,
+    e: &impl Fn(String) -> ReportError,
+) -> Result<(), ReportError> {
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .position(position)
+        .draw()
+        .map_err(|x| e(x.to_string()))
+}
+
 /// Per-part statistics: (name, tries, kitted, mean 2-sigma kitting error in mm, robust plans).
 pub fn per_part(
     result: &PipelineResult,
@@ -70,9 +102,8 @@ pub fn plot_success(
     rows: &[(String, usize, usize, f64, usize)],
     overall: f64,
 ) -> Result<(), ReportError> {
-    let root = SVGBackend::new(path, (900, 420)).into_drawing_area();
     let e = plot_err(path);
-    root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
+    let root = canvas(path, (900, 420), &e)?;
     let n = rows.len();
     let mut chart = ChartBuilder::on(&root)
         .caption(
@@ -115,21 +146,14 @@ pub fn plot_success(
         .map_err(|x| e(x.to_string()))?
         .label("paper, system total 90.6 %")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerRight)
-        .draw()
-        .map_err(|x| e(x.to_string()))?;
+    legend(&mut chart, SeriesLabelPosition::LowerRight, &e)?;
     root.present().map_err(|x| e(x.to_string()))
 }
 
 /// Grouped bars: our MPPH next to the paper's (SVG).
 pub fn plot_mpph(path: &Path, system: f64, isolation: f64) -> Result<(), ReportError> {
-    let root = SVGBackend::new(path, (640, 420)).into_drawing_area();
     let e = plot_err(path);
-    root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
+    let root = canvas(path, (640, 420), &e)?;
     let top = system.max(isolation).max(paper::MPPH_ISOLATION) * 1.15;
     let mut chart = ChartBuilder::on(&root)
         .caption(
@@ -176,13 +200,7 @@ pub fn plot_mpph(path: &Path, system: f64, isolation: f64) -> Result<(), ReportE
                 Rectangle::new([(x, y - 5), (x + 15, y + 5)], c.mix(0.7).filled())
             });
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperLeft)
-        .draw()
-        .map_err(|x| e(x.to_string()))?;
+    legend(&mut chart, SeriesLabelPosition::UpperLeft, &e)?;
     root.present().map_err(|x| e(x.to_string()))
 }
 
@@ -193,9 +211,8 @@ pub fn plot_timeline(
     arm_names: &[String],
     window_s: f64,
 ) -> Result<(), ReportError> {
-    let root = SVGBackend::new(path, (1000, 320)).into_drawing_area();
     let e = plot_err(path);
-    root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
+    let root = canvas(path, (1000, 320), &e)?;
     let n = arm_names.len();
     let mut chart = ChartBuilder::on(&root)
         .caption(
@@ -254,9 +271,8 @@ pub fn plot_uncertainty(
     single: &[TraceEntry],
     clearance_m: f64,
 ) -> Result<(), ReportError> {
-    let root = SVGBackend::new(path, (900, 440)).into_drawing_area();
     let e = plot_err(path);
-    root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
+    let root = canvas(path, (900, 440), &e)?;
     let n = two.len().max(single.len());
     let top = two
         .iter()
@@ -316,13 +332,7 @@ pub fn plot_uncertainty(
         .map_err(|x| e(x.to_string()))?
         .label("kitting accuracy (tray clearance)")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperLeft)
-        .draw()
-        .map_err(|x| e(x.to_string()))?;
+    legend(&mut chart, SeriesLabelPosition::UpperLeft, &e)?;
     root.present().map_err(|x| e(x.to_string()))
 }
 
@@ -333,9 +343,8 @@ pub fn plot_slip_sweep(
     rows: &[(f64, f64, f64)],
     clearance_m: f64,
 ) -> Result<(), ReportError> {
-    let root = SVGBackend::new(path, (760, 440)).into_drawing_area();
     let e = plot_err(path);
-    root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
+    let root = canvas(path, (760, 440), &e)?;
     let x1 = rows.iter().map(|r| r.0 * 1e3).fold(0.0, f64::max);
     let y1 = rows
         .iter()
@@ -384,13 +393,7 @@ pub fn plot_slip_sweep(
             .label(name)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperLeft)
-        .draw()
-        .map_err(|x| e(x.to_string()))?;
+    legend(&mut chart, SeriesLabelPosition::UpperLeft, &e)?;
     root.present().map_err(|x| e(x.to_string()))
 }
 

@@ -80,16 +80,9 @@ impl Default for PipelineParams {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum PipelineError {
-    /// A parameter out of range.
-    #[error("pipeline parameter {name} = {value} is out of range ({expected})")]
-    BadParameter {
-        /// Parameter name.
-        name: &'static str,
-        /// Its value.
-        value: f64,
-        /// The valid range.
-        expected: &'static str,
-    },
+    /// A parameter is out of range.
+    #[error(transparent)]
+    BadParameter(#[from] crate::param::ParamError),
     /// No part graphs.
     #[error("the pipeline needs at least one part graph")]
     NoParts,
@@ -221,17 +214,7 @@ pub fn simulate(
     isolation_only: bool,
     progress: &mut dyn FnMut(f64),
 ) -> Result<PipelineResult, PipelineError> {
-    let bad = |name, value: f64, ok: bool, expected| {
-        if ok && value.is_finite() {
-            Ok(())
-        } else {
-            Err(PipelineError::BadParameter {
-                name,
-                value,
-                expected,
-            })
-        }
-    };
+    let bad = crate::param::check;
     bad(
         "speed_scale",
         params.speed_scale,

@@ -67,15 +67,8 @@ pub enum GraphError {
     #[error("the cell layout has no {0:?} station")]
     MissingStation(StationKind),
     /// A parameter is out of range.
-    #[error("graph parameter {name} = {value} is out of range ({expected})")]
-    BadParameter {
-        /// Parameter name.
-        name: &'static str,
-        /// Its value.
-        value: f64,
-        /// The valid range.
-        expected: &'static str,
-    },
+    #[error(transparent)]
+    BadParameter(#[from] crate::param::ParamError),
 }
 
 /// Where the part is.
@@ -271,20 +264,25 @@ impl RegraspGraph {
         layout: CellLayout,
         params: GraphParams,
     ) -> Result<Self, GraphError> {
-        if params.yaw_steps == 0 {
-            return Err(GraphError::BadParameter {
-                name: "yaw_steps",
-                value: 0.0,
-                expected: ">= 1",
-            });
-        }
-        if !(params.approach_m.is_finite() && params.approach_m >= 0.0) {
-            return Err(GraphError::BadParameter {
-                name: "approach_m",
-                value: params.approach_m,
-                expected: ">= 0",
-            });
-        }
+        use crate::param::check;
+        check(
+            "yaw_steps",
+            params.yaw_steps as f64,
+            params.yaw_steps > 0,
+            ">= 1",
+        )?;
+        check(
+            "approach_m",
+            params.approach_m,
+            params.approach_m >= 0.0,
+            ">= 0",
+        )?;
+        check(
+            "surface_clearance_m",
+            params.surface_clearance_m,
+            params.surface_clearance_m >= 0.0,
+            ">= 0",
+        )?;
         let bin = layout.station_of(StationKind::Bin);
         let arms: Vec<usize> = (0..layout.arms.len())
             .filter(|&a| bin.is_none_or(|b| !layout.serves(a, b)))
