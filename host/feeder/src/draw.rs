@@ -146,14 +146,23 @@ pub fn plan_svg(graph: &RegraspGraph, plan: &Plan, path: &Path) -> Result<(), Re
             Polygon::new(pts, RGBColor(150, 150, 150).mix(0.5).filled())
         }))
         .map_err(|x| err(x.to_string()))?;
-        let tcp: Isometry3<f64> = nd.pose_world_part * g.pose_part_tcp;
-        for b in gripper.boxes(g.width_m) {
-            let corners: Vec<Point3<f64>> = b.corners_tcp().iter().map(|p| tcp * p).collect();
-            ch.draw_series([Polygon::new(
-                outline(&corners, (0, 2)),
-                GREEN.mix(0.5).filled(),
-            )])
-            .map_err(|x| err(x.to_string()))?;
+        // The holding gripper (green) and, in a handover, the giver's (orange).
+        let mut holders = vec![(g, GREEN)];
+        if let (StepKind::Handover { .. }, Some(prev)) =
+            (plan.steps[i], i.checked_sub(1).map(|k| &plan.nodes[k]))
+        {
+            holders.push((&graph.model.grasps[prev.grasp], RGBColor(255, 140, 0)));
+        }
+        for (grasp, colour) in holders {
+            let tcp: Isometry3<f64> = nd.pose_world_part * grasp.pose_part_tcp;
+            for b in gripper.boxes(grasp.width_m) {
+                let corners: Vec<Point3<f64>> = b.corners_tcp().iter().map(|p| tcp * p).collect();
+                ch.draw_series([Polygon::new(
+                    outline(&corners, (0, 2)),
+                    colour.mix(0.5).filled(),
+                )])
+                .map_err(|x| err(x.to_string()))?;
+            }
         }
         ch.draw_series([Text::new(
             layout.arms[nd.arm].name.clone(),

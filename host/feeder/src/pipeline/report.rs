@@ -296,9 +296,9 @@ pub fn plot_uncertainty(
         .y_desc("2-sigma worst-point error [mm]")
         .draw()
         .map_err(|x| e(x.to_string()))?;
-    for (trace, colour, name) in [
-        (two, BLUE, "four arms, two perpendicular handovers"),
-        (single, RED, "single arm, surface regrasps"),
+    for (trace, colour, name, label_dy) in [
+        (two, BLUE, "four arms, two perpendicular handovers", 0.03),
+        (single, RED, "single arm, surface regrasps", -0.05),
     ] {
         let pts: Vec<(f64, f64)> = trace
             .iter()
@@ -317,7 +317,7 @@ pub fn plot_uncertainty(
             .draw_series(trace.iter().enumerate().map(|(i, t)| {
                 Text::new(
                     t.label.clone(),
-                    (i as f64, t.error_2sigma_m * 1e3 + top * 0.03),
+                    (i as f64, t.error_2sigma_m * 1e3 + top * label_dy),
                     ("sans-serif", 11).into_font().color(&colour),
                 )
             }))
