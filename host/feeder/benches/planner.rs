@@ -49,6 +49,7 @@ fn main() {
     let opts = SearchOptions::default();
     let mut all = Vec::new();
     let mut failures = 0;
+    let (mut ok_times, mut failed_times) = (Vec::new(), Vec::new());
     for g in &graphs {
         let mut times = Vec::new();
         for p in (0..g.model.placements.len()).filter(|&p| g.model.placements[p].accepted()) {
@@ -59,8 +60,12 @@ fn main() {
                 let t = Instant::now();
                 let r = g.plan(&pose, &opts);
                 times.push(t.elapsed().as_secs_f64());
+                let dt = *times.last().expect("just pushed");
                 if r.is_err() {
                     failures += 1;
+                    failed_times.push(dt);
+                } else {
+                    ok_times.push(dt);
                 }
             }
         }
@@ -88,5 +93,12 @@ fn main() {
         median / QUERY_TARGET_S,
         failures,
         all.len()
+    );
+    let mean_of = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    println!(
+        "  queries that found a plan: mean {:.2} ms (ratio {:.2}); exhaustive searches that proved none: mean {:.2} ms",
+        mean_of(&ok_times) * 1e3,
+        mean_of(&ok_times) / QUERY_TARGET_S,
+        mean_of(&failed_times) * 1e3
     );
 }
