@@ -92,6 +92,18 @@ pub fn plan_svg(graph: &RegraspGraph, plan: &Plan, path: &Path) -> Result<(), Re
             )])
             .map_err(|x| err(x.to_string()))?;
     }
+    if let Some(tray) = layout.station_of(crate::arm::StationKind::Tray) {
+        let m = &graph.model;
+        let pins = m
+            .slot
+            .pins_world_m(&m.placements, &layout.stations[tray].position_world_m);
+        chart
+            .draw_series(
+                pins.iter()
+                    .map(|p| Circle::new((p.x, p.y), 3, BLACK.filled())),
+            )
+            .map_err(|x| err(x.to_string()))?;
+    }
     let route: Vec<(f64, f64)> = plan
         .nodes
         .iter()

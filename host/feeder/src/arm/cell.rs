@@ -9,7 +9,7 @@
 //! needed").
 
 use super::kinematics::{ArmParams, Joints};
-use nalgebra::{Isometry3, Point3, Vector3};
+use nalgebra::{Isometry3, Point3};
 use std::f64::consts::FRAC_PI_2;
 
 /// What a station is.
@@ -201,14 +201,10 @@ pub fn retreat(pose_world_tcp: &Isometry3<f64>, offset_m: f64) -> Isometry3<f64>
     pose_world_tcp * Isometry3::translation(0.0, 0.0, -offset_m)
 }
 
-/// Unit vector helper.
-pub fn unit(v: Vector3<f64>) -> Vector3<f64> {
-    v.normalize()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Vector3;
 
     #[test]
     fn layout_forces_two_handovers() {

@@ -347,25 +347,6 @@ impl TriMesh {
             com_part_m: Point3::from(com),
         }
     }
-
-    /// Total surface area, m^2.
-    pub fn surface_area_m2(&self) -> f64 {
-        (0..self.triangles.len())
-            .map(|t| self.area_normal(t).norm())
-            .sum()
-    }
-
-    /// The same mesh in parry's representation (for ray casts and collision tests).
-    pub fn to_parry(&self) -> parry3d_f64::shape::TriMesh {
-        let vertices = self
-            .vertices_m
-            .iter()
-            .map(|p| parry3d_f64::math::Vector::new(p.x, p.y, p.z))
-            .collect();
-        // A validated mesh is never empty, which is parry's only refusal.
-        parry3d_f64::shape::TriMesh::new(vertices, self.triangles.clone())
-            .unwrap_or_else(|e| unreachable!("validated mesh refused by parry: {e:?}"))
-    }
 }
 
 #[cfg(test)]
