@@ -19,6 +19,55 @@ enum Command {
     /// Serve the virtual CAN bus (the socketcand protocol on 127.0.0.1): python-can's `socketcand`
     /// interface, `cell --bus socketcand://127.0.0.1:PORT/cell0` and software boards connect to it.
     Bus(BusArgs),
+    /// Run software boards (the firmware crate's logic against the simulated physics) on a bus, in
+    /// real time: `cell` and python-can reach them exactly as they would reach real boards.
+    Boards(BoardsArgs),
+}
+
+#[derive(clap::Args)]
+struct BoardsArgs {
+    /// The bus to put the boards on.
+    #[arg(long, default_value = "socketcand://127.0.0.1:29536/cell0")]
+    bus: String,
+    /// The SpiRob station: controller (node --spirob-node) with two GM6020 and the 15 deg, 25 cm body.
+    #[arg(long)]
+    spirob: bool,
+    /// Node id of the SpiRob controller.
+    #[arg(long, default_value_t = 10)]
+    spirob_node: u8,
+    /// Seed of the sensor noise.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Do not print state changes.
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn run_boards(a: BoardsArgs) -> anyhow::Result<()> {
+    use cell_protocol::id::NodeId;
+    use cell_sim::boards::runner::{run_realtime, SimBoard};
+    let mut boards: Vec<Box<dyn SimBoard>> = Vec::new();
+    if a.spirob {
+        let node = NodeId::new(a.spirob_node).map_err(|e| anyhow::anyhow!("--spirob-node {}: {e}", a.spirob_node))?;
+        let params = cell_physics::spirob_station::StationParams {
+            seed: a.seed,
+            ..Default::default()
+        };
+        boards.push(Box::new(cell_sim::boards::spirob::SpirobSimBoard::new(node, NodeId::HOST, params)?));
+    }
+    if boards.is_empty() {
+        anyhow::bail!("no board chosen: give --spirob");
+    }
+    let mut bus = cell_transport::open(&a.bus)?;
+    eprintln!(
+        "software boards on {}: {}",
+        bus.describe(),
+        boards.iter().map(|b| b.name()).collect::<Vec<_>>().join(", ")
+    );
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let stats = run_realtime(&mut boards, bus.as_mut(), &stop, !a.quiet)?;
+    eprintln!("stopped after {} ms ({} late ticks)", stats.ticks, stats.late_ticks);
+    Ok(())
 }
 
 #[derive(clap::Args)]
@@ -133,6 +182,7 @@ fn run_bus(a: BusArgs) -> anyhow::Result<()> {
 fn main() -> std::process::ExitCode {
     let result = match Cli::parse().command {
         Command::Bus(a) => run_bus(a),
+        Command::Boards(a) => run_boards(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -10,7 +10,7 @@ use crate::supervisor::{BoardEvent, Registry};
 use anyhow::{anyhow, bail, Context};
 use cell_protocol::id::{Destination, NodeId};
 use cell_protocol::msg::{
-    BoardKind, BoardState, CommandAck, EmergencyStop, EstopReason, Heartbeat, Message, MessageKind, ParamGet, ParamSet,
+    BoardKind, BoardState, CommandAck, EmergencyStop, EstopReason, Heartbeat, Message, ParamGet, ParamSet,
     ParamValue, Rejection, TimeSync,
 };
 use cell_protocol::node::{Received, Receiver, Sender, DEFAULT_TRANSFER_TIMEOUT_US};
@@ -308,7 +308,7 @@ fn io_loop(
     let mut receiver: Receiver<32> = Receiver::new(None, DEFAULT_TRANSFER_TIMEOUT_US);
     let mut next_keepalive = Instant::now();
     let mut next_heartbeat = Instant::now();
-    let mut send = |bus: &mut Box<dyn Bus>, sender: &mut Sender, m: &Message, d: Destination| -> anyhow::Result<u8> {
+    let send = |bus: &mut Box<dyn Bus>, sender: &mut Sender, m: &Message, d: Destination| -> anyhow::Result<u8> {
         let mut buf = [0u8; cell_protocol::msg::MAX_PAYLOAD_LEN];
         let frames = sender.send(m, d, &mut buf).map_err(|e| anyhow!("cannot encode {:?}: {e:?}", m.kind()))?;
         let mut tid = 0;
@@ -392,6 +392,5 @@ fn io_loop(
             }
         }
     }
-    let _ = MessageKind::ALL;
     Ok(())
 }

@@ -17,6 +17,13 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// The cell on simulated boards: starts the virtual bus and the software SpiRob board, grasps a
+    /// range of objects and writes reports. No hardware, no arguments needed.
+    Demo(cmd::demo::Args),
+    /// The boards on the bus: node, kind, state, versions, error counters, last seen.
+    Boards(cmd::boards::Args),
+    /// Broadcast the emergency stop (or --release it) and check every board obeyed.
+    Estop(cmd::estop::Args),
     /// Bus tools: live decoded monitor, candump-compatible log.
     Bus(cmd::bus::Args),
     /// SpiRob station: spiral design tool, grasping over the bus.
@@ -32,6 +39,9 @@ enum Command {
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Demo(args) => cmd::demo::run(args),
+        Command::Boards(args) => cmd::boards::run(args),
+        Command::Estop(args) => cmd::estop::run(args),
         Command::Bus(args) => cmd::bus::run(args),
         Command::Spirob(args) => cmd::spirob::run(args),
         Command::Belt(args) => cmd::belt::run(args),

@@ -1,10 +1,14 @@
 //! The `cell` subcommands, one module each.
 
 pub mod belt;
+pub mod boards;
+pub mod demo;
+pub mod estop;
 pub mod belt_detect;
 pub mod belt_scrape;
 pub mod bus;
 pub mod feeder;
 pub mod spirob;
 pub mod spirob_design;
+pub mod spirob_grasp;
 pub mod wbc;
