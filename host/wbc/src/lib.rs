@@ -1,1 +1,11 @@
-//! Whole-body QP control of the humanoid: rigid-body dynamics, tasks, QP solver, balance monitor, scenarios.
+//! Whole-body QP control of the humanoid: rigid-body dynamics, tasks, QP solver, balance monitor,
+//! scenarios. See `README.md` for the equations, their sources and the measured figures.
+#![forbid(unsafe_code)]
+
+pub mod dynamics;
+pub mod error;
+pub mod model;
+
+pub use dynamics::Robot;
+pub use error::WbcError;
+pub use model::{Configuration, FrameId, Model};
