@@ -5,6 +5,7 @@
 pub mod dynamics;
 pub mod error;
 pub mod model;
+pub mod qp;
 
 pub use dynamics::Robot;
 pub use error::WbcError;
