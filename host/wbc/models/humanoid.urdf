@@ -1,5 +1,7 @@
 <?xml version="1.0"?>
-<!-- Our own HRP-2Kai-class humanoid, numbers chosen by us (see models/README.md); not HRP-2Kai's data. -->
+<!-- Our own HRP-2Kai-class humanoid, numbers chosen by us (see models/README.md); not HRP-2Kai's data.
+     Frames: x forward, y left, z up at q = 0. *_gripper_tcp: z is the approach axis (out of the fingers).
+     *_force_sensor links are the F/T sensor frames; *_sole links carry the sole rectangle as a collision box. -->
 <robot name="cell_humanoid">
   <link name="pelvis">
     <inertial>
@@ -317,7 +319,7 @@
     <child link="l_shoulder_roll_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-0.3" upper="2.5" effort="100" velocity="4"/>
+    <limit lower="-0.6" upper="2.5" effort="100" velocity="4"/>
   </joint>
   <joint name="l_shoulder_yaw" type="revolute">
     <parent link="l_shoulder_roll_link"/>
@@ -374,7 +376,7 @@
   <joint name="l_gripper_tcp_joint" type="fixed">
     <parent link="l_hand"/>
     <child link="l_gripper_tcp"/>
-    <origin xyz="0 0 -0.11" rpy="0 0 0"/>
+    <origin xyz="0 0 -0.11" rpy="3.14159265358979 0 0"/>
   </joint>
   <joint name="r_shoulder_pitch" type="revolute">
     <parent link="torso"/>
@@ -388,7 +390,7 @@
     <child link="r_shoulder_roll_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-2.5" upper="0.3" effort="100" velocity="4"/>
+    <limit lower="-2.5" upper="0.6" effort="100" velocity="4"/>
   </joint>
   <joint name="r_shoulder_yaw" type="revolute">
     <parent link="r_shoulder_roll_link"/>
@@ -445,7 +447,7 @@
   <joint name="r_gripper_tcp_joint" type="fixed">
     <parent link="r_hand"/>
     <child link="r_gripper_tcp"/>
-    <origin xyz="0 0 -0.11" rpy="0 0 0"/>
+    <origin xyz="0 0 -0.11" rpy="3.14159265358979 0 0"/>
   </joint>
   <joint name="l_hip_yaw" type="revolute">
     <parent link="pelvis"/>

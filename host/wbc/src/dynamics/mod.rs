@@ -20,6 +20,7 @@ use spatial::{ang, cross_force, cross_motion, lin, spatial, SpatialInertia};
 
 #[derive(Debug, Clone)]
 struct BodyState {
+    pose_world: Isometry3<f64>,
     rot_world: Matrix3<f64>,
     pos_world_m: Vector3<f64>,
     /// Joint motion subspace (world Plücker).
@@ -55,6 +56,7 @@ impl Robot {
         let q = Configuration::zero(&model);
         let v = DVector::zeros(model.nv());
         let body = BodyState {
+            pose_world: Isometry3::identity(),
             rot_world: Matrix3::identity(),
             pos_world_m: Vector3::zeros(),
             s: Vector6::zeros(),
@@ -129,29 +131,34 @@ impl Robot {
         }
         for i in 0..self.model.bodies.len() {
             let b = &self.model.bodies[i];
-            let (rot, pos, s, vel, acc_bias) = match b.parent {
-                None => (r0, p0, Vector6::zeros(), vel0, Vector6::zeros()),
+            let (pose, s, vel, acc_bias) = match b.parent {
+                None => (Isometry3::from_parts(Translation3::from(p0), q.base_orientation_world), Vector6::zeros(), vel0, Vector6::zeros()),
                 Some(p) => {
                     let par = &self.bodies[p];
-                    let rj = par.rot_world * b.pose_parent_joint.rotation.to_rotation_matrix().matrix();
-                    let pj = par.pos_world_m + par.rot_world * b.pose_parent_joint.translation.vector;
-                    let a = rj * b.axis;
+                    let joint = par.pose_world * b.pose_parent_joint;
+                    let a = joint.rotation * b.axis;
+                    let pj = joint.translation.vector;
                     let qi = q.joints[i - 1];
-                    let (rot, pos, s) = match b.kind {
+                    let (pose, s) = match b.kind {
                         JointKind::Revolute => {
-                            let r = nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_unchecked(b.axis), qi);
-                            (rj * r.matrix(), pj, spatial(a, pj.cross(&a)))
+                            let r = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_unchecked(b.axis), qi);
+                            (Isometry3::from_parts(joint.translation, joint.rotation * r), spatial(a, pj.cross(&a)))
                         }
-                        JointKind::Prismatic => (rj, pj + a * qi, spatial(Vector3::zeros(), a)),
+                        JointKind::Prismatic => {
+                            (Isometry3::from_parts(Translation3::from(pj + a * qi), joint.rotation), spatial(Vector3::zeros(), a))
+                        }
                     };
                     let sq = s * v[5 + i];
                     let vel = par.vel + sq;
-                    (rot, pos, s, vel, par.acc_bias + cross_motion(&vel, &sq))
+                    (pose, s, vel, par.acc_bias + cross_motion(&vel, &sq))
                 }
             };
+            let rot = *pose.rotation.to_rotation_matrix().matrix();
+            let pos = pose.translation.vector;
             let inr = &b.inertia;
             let com = pos + rot * inr.com_body_m;
             let st = &mut self.bodies[i];
+            st.pose_world = pose;
             st.rot_world = rot;
             st.pos_world_m = pos;
             st.s = s;
@@ -173,9 +180,7 @@ impl Robot {
     /// World pose of a frame.
     pub fn frame_pose(&self, f: FrameId) -> Isometry3<f64> {
         let fr = &self.model.frames[f.0];
-        let b = &self.bodies[fr.body];
-        let rot = UnitQuaternion::from_matrix(&b.rot_world);
-        Isometry3::from_parts(Translation3::from(b.pos_world_m), rot) * fr.pose_body_frame
+        self.bodies[fr.body].pose_world * fr.pose_body_frame
     }
 
     /// Frame Jacobian J (6 x nv, rows `[linear; angular]`, world axes at the frame origin p):

@@ -21,6 +21,8 @@ pub struct ActiveSetSolver {
     normals: DMatrix<f64>,
     rhs: Vec<f64>,
     present: Vec<bool>,
+    /// For a normal that is +-e_i (a bound): (i, sign); the slack and d = J^T n then cost O(1), O(n).
+    unit: Vec<Option<(usize, f64)>>,
     j: DMatrix<f64>,
     r: DMatrix<f64>,
     d: Vec<f64>,
@@ -39,6 +41,34 @@ pub struct ActiveSetSolver {
 }
 
 const SOLVER: &str = "active-set";
+
+/// Dot product with four accumulators (lets the compiler vectorise; the order of the sum differs
+/// from a plain loop only by rounding).
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0; 4];
+    let chunks = n / 4;
+    for c in 0..chunks {
+        for l in 0..4 {
+            acc[l] += a[4 * c + l] * b[4 * c + l];
+        }
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for i in 4 * chunks..n {
+        s += a[i] * b[i];
+    }
+    s
+}
+
+/// y += alpha x.
+#[inline]
+fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += alpha * xi;
+    }
+}
 
 fn fail(reason: impl Into<String>) -> WbcError {
     WbcError::QpFailed { solver: SOLVER, reason: reason.into() }
@@ -66,6 +96,7 @@ impl ActiveSetSolver {
             self.normals = DMatrix::zeros(n, total);
             self.rhs = vec![0.0; total];
             self.present = vec![false; total];
+            self.unit = vec![None; total];
             self.j = DMatrix::zeros(n, n);
             self.r = DMatrix::zeros(n, n);
             self.d = vec![0.0; n];
@@ -83,8 +114,10 @@ impl ActiveSetSolver {
             for k in 0..n {
                 self.normals[(k, i)] = p.a_eq[(i, k)];
             }
+            // (rows of A_eq are strided in column-major storage; m_eq is small)
             self.rhs[i] = p.b_eq[i];
             self.present[i] = true;
+            self.unit[i] = None;
         }
         for i in 0..p.c.nrows() {
             let (lo, up) = (m_eq + 2 * i, m_eq + 2 * i + 1);
@@ -95,6 +128,21 @@ impl ActiveSetSolver {
             }
             self.rhs[lo] = p.c_lower[i];
             self.rhs[up] = -p.c_upper[i];
+            let row = p.c.row(i);
+            let mut single = None;
+            let mut count = 0;
+            for k in 0..n {
+                if row[k] != 0.0 {
+                    count += 1;
+                    single = Some(k);
+                }
+            }
+            let unit = match (count, single) {
+                (1, Some(k)) if row[k] == 1.0 => Some(k),
+                _ => None,
+            };
+            self.unit[lo] = unit.map(|k| (k, 1.0));
+            self.unit[up] = unit.map(|k| (k, -1.0));
             self.present[lo] = p.c_lower[i].is_finite();
             self.present[up] = p.c_upper[i].is_finite();
         }
@@ -103,47 +151,59 @@ impl ActiveSetSolver {
         }
     }
 
-    /// H = L L^T in place in `j` (lower triangle), then J = L^-T (upper triangular).
+    /// H = L L^T (right-looking, column slices), then J = L^-T (upper triangular), the start of
+    /// Goldfarb-Idnani's factored form.
     fn factor(&mut self, h: &DMatrix<f64>) -> Result<(), WbcError> {
         let n = self.n;
-        let a = &mut self.j;
-        a.copy_from(h);
-        for c in 0..n {
-            let pivot = a[(c, c)];
-            if !(pivot > 1e-14 * (1.0 + h[(c, c)].abs())) {
-                return Err(fail(format!("Hessian is not positive definite (pivot {pivot:e} at column {c})")));
-            }
-            let lcc = pivot.sqrt();
-            a[(c, c)] = lcc;
-            for i in c + 1..n {
-                a[(i, c)] /= lcc;
-            }
-            for k in c + 1..n {
-                let akc = a[(k, c)];
-                if akc != 0.0 {
-                    for i in k..n {
-                        let v = a[(i, c)] * akc;
-                        a[(i, k)] -= v;
+        let l = &mut self.r;
+        l.copy_from(h);
+        {
+            let a = l.as_mut_slice();
+            for c in 0..n {
+                let pivot = a[c * n + c];
+                if !(pivot > 1e-14 * (1.0 + h[(c, c)].abs())) {
+                    return Err(fail(format!("Hessian is not positive definite (pivot {pivot:e} at column {c})")));
+                }
+                let lcc = pivot.sqrt();
+                a[c * n + c] = lcc;
+                for v in &mut a[c * n + c + 1..(c + 1) * n] {
+                    *v /= lcc;
+                }
+                let (left, right) = a.split_at_mut((c + 1) * n);
+                let col_c = &left[c * n..(c + 1) * n];
+                for k in c + 1..n {
+                    let akc = col_c[k];
+                    if akc != 0.0 {
+                        let col_k = &mut right[(k - c - 1) * n..(k - c) * n];
+                        for i in k..n {
+                            col_k[i] -= col_c[i] * akc;
+                        }
                     }
                 }
             }
         }
-        // Invert L column by column (forward substitution) into the upper triangle of R, then
-        // store J = L^-T in `j`.
-        let r = &mut self.r;
-        r.fill(0.0);
+        // J = L^-T: column c of L^-1 by column-oriented forward substitution, written as row c of J.
+        let a = self.r.as_slice();
+        let j = self.j.as_mut_slice();
+        j.iter_mut().for_each(|v| *v = 0.0);
+        let y = &mut self.z;
         for c in 0..n {
-            // y = L^-1 e_c, stored as row c of J (J[c][i] = y_i).
-            r[(c, c)] = 1.0 / a[(c, c)];
-            for i in c + 1..n {
-                let mut s = 0.0;
-                for k in c..i {
-                    s += a[(i, k)] * r[(c, k)];
+            y.iter_mut().for_each(|v| *v = 0.0);
+            y[c] = 1.0;
+            for k in c..n {
+                let col = &a[k * n..(k + 1) * n];
+                let yk = y[k] / col[k];
+                y[k] = yk;
+                if yk != 0.0 {
+                    for i in k + 1..n {
+                        y[i] -= col[i] * yk;
+                    }
                 }
-                r[(c, i)] = -s / a[(i, i)];
+            }
+            for i in c..n {
+                j[i * n + c] = y[i];
             }
         }
-        std::mem::swap(&mut self.j, &mut self.r);
         self.r.fill(0.0);
         Ok(())
     }
@@ -154,10 +214,18 @@ impl ActiveSetSolver {
         }
     }
 
-    /// d = J^T n_p.
-    fn compute_d(&mut self) {
-        for k in 0..self.n {
-            self.d[k] = self.j.column(k).iter().zip(&self.np).map(|(a, b)| a * b).sum();
+    /// d = J^T n_p (for constraint `c`, or for the loaded `np` when `c` is `None`).
+    fn compute_d(&mut self, c: Option<usize>) {
+        if let Some((i, sign)) = c.and_then(|c| self.unit[c]) {
+            for k in 0..self.n {
+                self.d[k] = sign * self.j[(i, k)];
+            }
+            return;
+        }
+        let n = self.n;
+        let j = self.j.as_slice();
+        for k in 0..n {
+            self.d[k] = dot(&j[k * n..(k + 1) * n], &self.np);
         }
     }
 
@@ -165,12 +233,11 @@ impl ActiveSetSolver {
     fn update_z_r(&mut self) {
         let (n, iq) = (self.n, self.active.len());
         self.z.iter_mut().for_each(|v| *v = 0.0);
+        let j = self.j.as_slice();
         for k in iq..n {
             let dk = self.d[k];
             if dk != 0.0 {
-                for (zi, jik) in self.z.iter_mut().zip(self.j.column(k).iter()) {
-                    *zi += jik * dk;
-                }
+                axpy(dk, &j[k * n..(k + 1) * n], &mut self.z);
             }
         }
         for i in (0..iq).rev() {
@@ -188,7 +255,7 @@ impl ActiveSetSolver {
         let iq = self.active.len();
         for jj in (iq + 1..n).rev() {
             let (mut cc, mut ss) = (self.d[jj - 1], self.d[jj]);
-            let h = cc.hypot(ss);
+            let h = (cc * cc + ss * ss).sqrt();
             if h == 0.0 {
                 continue;
             }
@@ -203,12 +270,13 @@ impl ActiveSetSolver {
                 self.d[jj - 1] = h;
             }
             let xny = ss / (1.0 + cc);
-            for k in 0..n {
-                let t1 = self.j[(k, jj - 1)];
-                let t2 = self.j[(k, jj)];
+            let (left, right) = self.j.as_mut_slice().split_at_mut(jj * n);
+            let (c0, c1) = (&mut left[(jj - 1) * n..], &mut right[..n]);
+            for (a0, a1) in c0.iter_mut().zip(c1.iter_mut()) {
+                let (t1, t2) = (*a0, *a1);
                 let a = t1 * cc + t2 * ss;
-                self.j[(k, jj - 1)] = a;
-                self.j[(k, jj)] = xny * (t1 + a) - t2;
+                *a0 = a;
+                *a1 = xny * (t1 + a) - t2;
             }
         }
         for i in 0..=iq {
@@ -243,7 +311,7 @@ impl ActiveSetSolver {
         let iq = iq - 1;
         for jj in pos..iq {
             let (mut cc, mut ss) = (self.r[(jj, jj)], self.r[(jj + 1, jj)]);
-            let h = cc.hypot(ss);
+            let h = (cc * cc + ss * ss).sqrt();
             if h == 0.0 {
                 continue;
             }
@@ -265,18 +333,22 @@ impl ActiveSetSolver {
                 self.r[(jj, k)] = a;
                 self.r[(jj + 1, k)] = xny * (t1 + a) - t2;
             }
-            for k in 0..n {
-                let t1 = self.j[(k, jj)];
-                let t2 = self.j[(k, jj + 1)];
+            let (left, right) = self.j.as_mut_slice().split_at_mut((jj + 1) * n);
+            let (c0, c1) = (&mut left[jj * n..], &mut right[..n]);
+            for (a0, a1) in c0.iter_mut().zip(c1.iter_mut()) {
+                let (t1, t2) = (*a0, *a1);
                 let a = t1 * cc + t2 * ss;
-                self.j[(k, jj)] = a;
-                self.j[(k, jj + 1)] = xny * (a + t1) - t2;
+                *a0 = a;
+                *a1 = xny * (a + t1) - t2;
             }
         }
     }
 
     fn slack(&self, c: usize, x: &DVector<f64>) -> f64 {
-        self.normals.column(c).dot(x) - self.rhs[c]
+        match self.unit[c] {
+            Some((i, sign)) => sign * x[i] - self.rhs[c],
+            None => dot(&self.normals.as_slice()[c * self.n..(c + 1) * self.n], x.as_slice()) - self.rhs[c],
+        }
     }
 
     /// Most violated inactive inequality, previous active set first when warm starting.
@@ -309,6 +381,10 @@ impl QpSolver for ActiveSetSolver {
         SOLVER
     }
 
+    fn iterations(&self) -> usize {
+        self.m_eq + self.last_iterations
+    }
+
     fn solve(&mut self, p: &QpProblem, x: &mut DVector<f64>) -> Result<(), WbcError> {
         p.validate()?;
         self.load(p);
@@ -319,9 +395,10 @@ impl QpSolver for ActiveSetSolver {
         }
         // Unconstrained minimum x = -H^-1 g = -J J^T g.
         self.np.iter_mut().zip(p.g.iter()).for_each(|(a, b)| *a = *b);
-        self.compute_d();
-        for i in 0..n {
-            x[i] = -(0..n).map(|k| self.j[(i, k)] * self.d[k]).sum::<f64>();
+        self.compute_d(None);
+        x.fill(0.0);
+        for k in 0..n {
+            axpy(-self.d[k], &self.j.as_slice()[k * n..(k + 1) * n], x.as_mut_slice());
         }
         self.active.clear();
         self.is_active.iter_mut().for_each(|a| *a = false);
@@ -330,14 +407,12 @@ impl QpSolver for ActiveSetSolver {
         self.last_iterations = 0;
         for i in 0..self.m_eq {
             self.load_normal(i);
-            self.compute_d();
+            self.compute_d(Some(i));
             self.update_z_r();
             let iq = self.active.len();
-            let zn: f64 = self.z.iter().zip(&self.np).map(|(a, b)| a * b).sum();
+            let zn = dot(&self.z, &self.np);
             let t2 = if zn.abs() > 1e-14 { -self.slack(i, x) / zn } else { 0.0 };
-            for k in 0..n {
-                x[k] += t2 * self.z[k];
-            }
+            axpy(t2, &self.z, x.as_mut_slice());
             self.u[iq] = t2;
             for k in 0..iq {
                 self.u[k] -= t2 * self.rv[k];
@@ -357,7 +432,7 @@ impl QpSolver for ActiveSetSolver {
                 }
                 let iq = self.active.len();
                 self.load_normal(c);
-                self.compute_d();
+                self.compute_d(Some(c));
                 self.update_z_r();
                 let mut t1 = f64::INFINITY;
                 let mut leave = None;
@@ -370,8 +445,8 @@ impl QpSolver for ActiveSetSolver {
                         }
                     }
                 }
-                let zz: f64 = self.z.iter().map(|v| v * v).sum();
-                let zn: f64 = self.z.iter().zip(&self.np).map(|(a, b)| a * b).sum();
+                let zz = dot(&self.z, &self.z);
+                let zn = dot(&self.z, &self.np);
                 let s = self.slack(c, x);
                 let t2 = if zz > 1e-24 && zn > 0.0 { -s / zn } else { f64::INFINITY };
                 if t1.is_infinite() && t2.is_infinite() {
@@ -379,9 +454,7 @@ impl QpSolver for ActiveSetSolver {
                 }
                 let t = t1.min(t2);
                 if t2.is_finite() {
-                    for k in 0..n {
-                        x[k] += t * self.z[k];
-                    }
+                    axpy(t, &self.z, x.as_mut_slice());
                 }
                 for k in 0..iq {
                     self.u[k] -= t * self.rv[k];

@@ -39,6 +39,10 @@ impl QpSolver for ClarabelSolver {
         "clarabel"
     }
 
+    fn iterations(&self) -> usize {
+        self.last_iterations as usize
+    }
+
     /// Maps the problem onto clarabel's `A x + s = b, s in K`: equalities in a zero cone, `C x <= u`
     /// and `-C x <= -l` rows (finite bounds only) in a non-negative cone.
     fn solve(&mut self, p: &QpProblem, x: &mut DVector<f64>) -> Result<(), WbcError> {

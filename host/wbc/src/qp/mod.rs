@@ -121,6 +121,8 @@ pub trait QpSolver {
     fn name(&self) -> &'static str;
     /// Solves `problem`, writing the minimiser into `x` (resized if needed).
     fn solve(&mut self, problem: &QpProblem, x: &mut DVector<f64>) -> Result<(), WbcError>;
+    /// Iterations of the last solve (active-set changes, or interior-point iterations).
+    fn iterations(&self) -> usize;
 }
 
 #[cfg(test)]
