@@ -93,6 +93,9 @@ pub struct ControllerConfig {
     pub contact_damping: f64,
     /// Horizon of the joint-limit bounds (s).
     pub joint_limit_horizon_s: f64,
+    /// The QP keeps joints this far inside their URDF range (rad or m), so that the finite-horizon
+    /// bound's overshoot stays within the real limit.
+    pub joint_limit_margin: f64,
     /// Regularisation weight of v-dot.
     pub reg_vdot: f64,
     /// Regularisation weight of lambda (per N^2).
@@ -101,7 +104,7 @@ pub struct ControllerConfig {
 
 impl Default for ControllerConfig {
     fn default() -> Self {
-        Self { dt_s: 1e-3, friction_mu: 0.6, contact_damping: 20.0, joint_limit_horizon_s: 0.05, reg_vdot: 1e-4, reg_lambda: 1e-6 }
+        Self { dt_s: 1e-3, friction_mu: 0.6, contact_damping: 20.0, joint_limit_horizon_s: 0.05, joint_limit_margin: 0.02, reg_vdot: 1e-4, reg_lambda: 1e-6 }
     }
 }
 
@@ -445,8 +448,9 @@ impl WholeBodyController {
             self.qp.c_upper[j] = lim.effort + shift;
             let (qj, qd) = (self.robot.q().joints[j], v[r]);
             let t2 = horizon * horizon;
-            let hi = (2.0 * (lim.upper - qj - qd * horizon) / t2).min((lim.velocity - qd) / horizon);
-            let lo = (2.0 * (lim.lower - qj - qd * horizon) / t2).max((-lim.velocity - qd) / horizon);
+            let (upper, lower) = (lim.upper - self.config.joint_limit_margin, lim.lower + self.config.joint_limit_margin);
+            let hi = (2.0 * (upper - qj - qd * horizon) / t2).min((lim.velocity - qd) / horizon);
+            let lo = (2.0 * (lower - qj - qd * horizon) / t2).max((-lim.velocity - qd) / horizon);
             let (lo, hi) = if lo > hi { (0.5 * (lo + hi), 0.5 * (lo + hi)) } else { (lo, hi) };
             self.qp.c_lower[nj + j] = lo;
             self.qp.c_upper[nj + j] = hi;

@@ -68,10 +68,10 @@ pub struct PickOptions {
 impl Default for PickOptions {
     fn default() -> Self {
         Self {
-            point: GraspPoint { grasp_m: [0.42, -0.16, 0.30], pre_grasp_m: [0.36, -0.16, 0.40] },
+            point: GraspPoint { grasp_m: [0.38, -0.18, 0.30], pre_grasp_m: [0.32, -0.18, 0.40] },
             squat_depth_m: 0.18,
             right_foot_share: 0.8,
-            torso_pitch_rad: 0.35,
+            torso_pitch_rad: 0.45,
             belt_mass_kg: 0.22,
             lift_m: 0.35,
             phases_s: [3.0, 3.0, 2.0, 1.0, 3.0],
@@ -112,6 +112,7 @@ pub fn run(model: &Model, o: &PickOptions, run: &RunOptions, progress: &mut dyn 
     let down = UnitQuaternion::from_euler_angles(std::f64::consts::PI, 0.0, 0.0);
     let weight = st.sim.robot().mass_kg() * GRAVITY_M_S2;
     let mut reach_from: Option<Vector3<f64>> = None;
+    let mut start_hand: Option<Vector3<f64>> = None;
     let mut closest_to_grasp = f64::INFINITY;
     let n_ticks = (total / run.dt_s).ceil() as usize;
     let labels = ["start", "squatted", "pre-grasp", "grasp", "closed", "standing"];
@@ -141,20 +142,24 @@ pub fn run(model: &Model, o: &PickOptions, run: &RunOptions, progress: &mut dyn 
         c.cop[1].target_fz_n = share_now * weight;
         // Hand: free while squatting, then pre-grasp, grasp, hold, lift.
         let holding = phase_i >= 3;
+        let hand0 = *start_hand.get_or_insert(c.robot().frame_pose(hand).translation.vector);
         let (p, v, a) = match phase_i {
-            0 => {
-                c.hand.1.active = false;
-                let h = c.robot().frame_pose(hand).translation.vector;
-                (h, Vector3::zeros(), Vector3::zeros())
-            }
+            0 => blend(&hand0, &(hand0 - Vector3::new(0.0, 0.0, o.squat_depth_m)), tp, dur),
             1 => blend(reach_from.get_or_insert(c.robot().frame_pose(hand).translation.vector), &pre, tp, dur),
             2 => blend(&pre, &grasp, tp, dur),
             3 => (grasp, Vector3::zeros(), Vector3::zeros()),
             _ => blend(&grasp, &lifted, tp, dur),
         };
-        if phase_i > 0 {
+        {
             c.hand.1.active = true;
-            c.hand.1.weight_ang = Vector3::from_element(20.0);
+            // Weights ramp up over the first second of the reach so the QP does not jump.
+            let ramp = match phase_i {
+                0 => 0.0,
+                1 => min_jerk(tp, 1.0 * run.time_scale).0,
+                _ => 1.0,
+            };
+            c.hand.1.weight_lin = Vector3::from_element(100.0 + 2900.0 * ramp);
+            c.hand.1.weight_ang = Vector3::from_element(20.0 * ramp);
             c.hand.1.target = Isometry3::from_parts(Translation3::from(p), down);
             c.hand.1.target_vel = Vector6::new(v.x, v.y, v.z, 0.0, 0.0, 0.0);
             c.hand.1.target_acc = Vector6::new(a.x, a.y, a.z, 0.0, 0.0, 0.0);
