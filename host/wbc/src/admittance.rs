@@ -96,6 +96,9 @@ pub struct Admittance {
     pub displacement: AdmittanceDisplacement,
     /// Its rate (m/s, rad/s).
     pub rate: AdmittanceDisplacement,
+    /// The wrench (environment on tool) implied by the last step: measured when given, and
+    /// reconstructed from the displacement history when the board sends only its displacement.
+    pub implied_measured: Wrench,
 }
 
 fn axis_step(m: f64, d: f64, k: f64, df: f64, x: &mut f64, xd: &mut f64, dt: f64) {
@@ -112,12 +115,18 @@ fn axis_step(m: f64, d: f64, k: f64, df: f64, x: &mut f64, xd: &mut f64, dt: f64
 impl Admittance {
     /// At rest.
     pub fn new(gains: AdmittanceGains) -> Self {
-        Self { gains, displacement: AdmittanceDisplacement::default(), rate: AdmittanceDisplacement::default() }
+        Self {
+            gains,
+            displacement: AdmittanceDisplacement::default(),
+            rate: AdmittanceDisplacement::default(),
+            implied_measured: Wrench::default(),
+        }
     }
 
     /// One step of eqs. 2-5 with measured wrench `measured` (environment on tool) and desired
     /// exerted wrench `desired`, both tool frame; returns the new displacement.
     pub fn step(&mut self, measured: &Wrench, desired: &Wrench, dt_s: f64) -> AdmittanceDisplacement {
+        self.implied_measured = *measured;
         let g = &self.gains;
         for i in 0..3 {
             let df = measured.force_tool_n[i] + desired.force_tool_n[i];
@@ -131,10 +140,41 @@ impl Admittance {
     }
 
     /// Turns a [`WristInput`] into the displacement to apply this tick.
+    ///
+    /// For a board displacement, the wrench is reconstructed by inverting eq. 2 on the displacement
+    /// history (the board integrates with semi-implicit Euler at the same period, so the finite
+    /// differences are exactly its rate and acceleration; the result is the wrench that produced
+    /// this displacement):
+    /// `F_mea = M dx'' + D dx' + K dx - F_d` on the compliant axes (zero on stiff ones).
     pub fn displacement_for(&mut self, input: &WristInput, desired: &Wrench, dt_s: f64) -> AdmittanceDisplacement {
         match input {
             WristInput::BoardDisplacement(d) => {
+                let g = self.gains;
+                let (x0, v0) = (self.displacement, self.rate);
+                let v1 = AdmittanceDisplacement {
+                    translation_tool_m: (d.translation_tool_m - x0.translation_tool_m) / dt_s,
+                    rotation_tool_rad: (d.rotation_tool_rad - x0.rotation_tool_rad) / dt_s,
+                };
+                let mut w = Wrench::default();
+                for i in 0..3 {
+                    if g.mass_kg[i] > 0.0 {
+                        let a = (v1.translation_tool_m[i] - v0.translation_tool_m[i]) / dt_s;
+                        w.force_tool_n[i] = g.mass_kg[i] * a
+                            + g.damping_n_s_m[i] * v0.translation_tool_m[i]
+                            + g.stiffness_n_m[i] * x0.translation_tool_m[i]
+                            - desired.force_tool_n[i];
+                    }
+                    if g.inertia_kg_m2[i] > 0.0 {
+                        let a = (v1.rotation_tool_rad[i] - v0.rotation_tool_rad[i]) / dt_s;
+                        w.torque_tool_nm[i] = g.inertia_kg_m2[i] * a
+                            + g.damping_nm_s_rad[i] * v0.rotation_tool_rad[i]
+                            + g.stiffness_nm_rad[i] * x0.rotation_tool_rad[i]
+                            - desired.torque_tool_nm[i];
+                    }
+                }
+                self.implied_measured = w;
                 self.displacement = *d;
+                self.rate = v1;
                 *d
             }
             WristInput::MeasuredWrench(w) => self.step(w, desired, dt_s),
@@ -168,11 +208,20 @@ mod tests {
         assert_eq!(a.displacement.translation_tool_m.x, 0.0);
     }
 
+    /// A board running the same law: its displacement passes through, and the wrench the host
+    /// reconstructs from it is the wrench the board measured.
     #[test]
-    fn board_displacement_passes_through() {
-        let mut a = Admittance::new(AdmittanceGains::paper_scraping());
-        let d = AdmittanceDisplacement { translation_tool_m: Vector3::new(0.0, 0.0, 0.01), ..Default::default() };
-        let got = a.displacement_for(&WristInput::BoardDisplacement(d), &Wrench::default(), 1e-3);
-        assert_eq!(got, d);
+    fn board_displacement_passes_through_and_gives_back_the_wrench() {
+        let gains = AdmittanceGains::paper_scraping();
+        let (mut board, mut host) = (Admittance::new(gains), Admittance::new(gains));
+        let desired = Wrench { force_tool_n: Vector3::new(0.0, 0.0, 20.0), ..Wrench::default() };
+        for k in 0..3000 {
+            let f = -(2000.0 * (board.displacement.translation_tool_m.z - 0.01).max(0.0)) + (k as f64 * 0.01).sin();
+            let measured = Wrench { force_tool_n: Vector3::new(0.0, 0.0, f), ..Wrench::default() };
+            let d = board.step(&measured, &desired, 2e-3);
+            let got = host.displacement_for(&WristInput::BoardDisplacement(d), &desired, 2e-3);
+            assert_eq!(got, d);
+            assert_relative_eq!(host.implied_measured.force_tool_n.z, measured.force_tool_n.z, epsilon = 1e-6);
+        }
     }
 }

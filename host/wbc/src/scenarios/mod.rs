@@ -75,7 +75,7 @@ pub fn blend(a: &Vector3<f64>, b: &Vector3<f64>, t_s: f64, duration_s: f64) -> (
 }
 
 #[cfg(test)]
-mod tests {
+mod start_and_blend_tests {
     use super::*;
     use approx::assert_relative_eq;
 
@@ -104,3 +104,6 @@ mod tests {
         assert!(com.z > 0.7 && com.z < 1.0, "com height {}", com.z);
     }
 }
+
+#[cfg(test)]
+mod tests;

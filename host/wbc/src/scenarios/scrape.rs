@@ -21,7 +21,7 @@ pub enum WristSource {
     /// The host integrates eqs. 2-5 from the measured wrench (`WristInput::MeasuredWrench`).
     HostFromWrench,
     /// A simulated wrist board integrates them and sends its displacement
-    /// (`WristInput::BoardDisplacement`); the controller then expects the target force.
+    /// (`WristInput::BoardDisplacement`); the host reconstructs the wrench from it.
     BoardDisplacement,
 }
 
@@ -151,7 +151,7 @@ pub fn run(model: &Model, o: &ScrapeOptions, run: &RunOptions, progress: &mut dy
             let away = from.rotation * Vector3::new(0.0, 0.0, -0.10);
             let (p, v, a) = blend(&from.translation.vector, &(from.translation.vector + away), t - t0, tl.max(run.dt_s));
             let ramp = 1.0 - min_jerk(t - t0, 0.3 * tl.max(run.dt_s)).0;
-            ("release", Isometry3::from_parts(Translation3::from(p), from.rotation), v, a, force_target * ramp, ramp > 0.0)
+            ("release", Isometry3::from_parts(Translation3::from(p), from.rotation), v, a, force_target * ramp, true)
         } else if t < ta {
             let goal = tool_pose(o, o.theta_start_rad);
             let (p, v, a) = blend(&start_pose.translation.vector, &goal.translation.vector, t, ta);
@@ -186,9 +186,12 @@ pub fn run(model: &Model, o: &ScrapeOptions, run: &RunOptions, progress: &mut dy
         };
         let adm_active = contact || f_d > 0.0;
         let disp = if adm_active { host.displacement_for(&input, &desired, run.dt_s) } else { Default::default() };
+        // The controller's feedforward: the measured wrench, or the one implied by the board's
+        // displacement (one tick late).
         let expected_force_world = match o.wrist {
             WristSource::HostFromWrench => f_world,
-            WristSource::BoardDisplacement => r_tool * Vector3::new(0.0, 0.0, -f_d),
+            WristSource::BoardDisplacement if adm_active => r_tool * host.implied_measured.force_tool_n,
+            WristSource::BoardDisplacement => Vector3::zeros(),
         };
         let alpha = run.dt_s / (0.1 + run.dt_s);
         force_filtered += (expected_force_world - force_filtered) * alpha;
