@@ -36,8 +36,15 @@ pub struct AdmittanceDisplacement {
 /// What the admittance task is fed every tick.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum WristInput {
-    /// The wrist board's admittance displacement (the board integrated eqs. 2-5 itself).
-    BoardDisplacement(AdmittanceDisplacement),
+    /// The wrist board's admittance displacement (the board integrated eqs. 2-5 itself), with the
+    /// board's F/T reading when it sends that too (the controller's equation of motion needs the
+    /// whole wrench; without it only the compliant axes are reconstructed from the displacement).
+    BoardDisplacement {
+        /// The displacement (tool frame).
+        displacement: AdmittanceDisplacement,
+        /// The board's measured wrench (environment on tool, tool frame), if sent.
+        wrench: Option<Wrench>,
+    },
     /// The measured wrench (environment on tool, tool frame); the host integrates eqs. 2-5.
     MeasuredWrench(Wrench),
 }
@@ -148,7 +155,7 @@ impl Admittance {
     /// `F_mea = M dx'' + D dx' + K dx - F_d` on the compliant axes (zero on stiff ones).
     pub fn displacement_for(&mut self, input: &WristInput, desired: &Wrench, dt_s: f64) -> AdmittanceDisplacement {
         match input {
-            WristInput::BoardDisplacement(d) => {
+            WristInput::BoardDisplacement { displacement: d, wrench } => {
                 let g = self.gains;
                 let (x0, v0) = (self.displacement, self.rate);
                 let v1 = AdmittanceDisplacement {
@@ -172,7 +179,7 @@ impl Admittance {
                             - desired.torque_tool_nm[i];
                     }
                 }
-                self.implied_measured = w;
+                self.implied_measured = wrench.unwrap_or(w);
                 self.displacement = *d;
                 self.rate = v1;
                 *d
@@ -219,7 +226,7 @@ mod tests {
             let f = -(2000.0 * (board.displacement.translation_tool_m.z - 0.01).max(0.0)) + (k as f64 * 0.01).sin();
             let measured = Wrench { force_tool_n: Vector3::new(0.0, 0.0, f), ..Wrench::default() };
             let d = board.step(&measured, &desired, 2e-3);
-            let got = host.displacement_for(&WristInput::BoardDisplacement(d), &desired, 2e-3);
+            let got = host.displacement_for(&WristInput::BoardDisplacement { displacement: d, wrench: None }, &desired, 2e-3);
             assert_eq!(got, d);
             assert_relative_eq!(host.implied_measured.force_tool_n.z, measured.force_tool_n.z, epsilon = 1e-6);
         }

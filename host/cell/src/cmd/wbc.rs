@@ -101,8 +101,10 @@ struct ExportArgs {
 enum Wrist {
     /// The host integrates the admittance from the measured wrench.
     Wrench,
-    /// A simulated wrist board sends its admittance displacement.
+    /// A simulated wrist board sends its admittance displacement and its F/T reading.
     Board,
+    /// The board sends only its displacement (the host reconstructs the wrench on the compliant axis).
+    BoardDisplacementOnly,
 }
 
 #[derive(clap::Args)]
@@ -186,7 +188,8 @@ fn run_scrape(force_n: f64, wrist: Wrist, c: &CommonRun, record_every: Option<us
         force_n,
         wrist: match wrist {
             Wrist::Wrench => scrape::WristSource::HostFromWrench,
-            Wrist::Board => scrape::WristSource::BoardDisplacement,
+            Wrist::Board => scrape::WristSource::Board,
+            Wrist::BoardDisplacementOnly => scrape::WristSource::BoardDisplacementOnly,
         },
         ..scrape::ScrapeOptions::default()
     };

@@ -20,9 +20,12 @@ use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vect
 pub enum WristSource {
     /// The host integrates eqs. 2-5 from the measured wrench (`WristInput::MeasuredWrench`).
     HostFromWrench,
-    /// A simulated wrist board integrates them and sends its displacement
-    /// (`WristInput::BoardDisplacement`); the host reconstructs the wrench from it.
-    BoardDisplacement,
+    /// A simulated wrist board integrates them and sends its displacement and its F/T reading
+    /// (`WristInput::BoardDisplacement` with the wrench).
+    Board,
+    /// The board sends only its displacement; the host reconstructs the wrench on the compliant
+    /// axis (eq. 2 inverted) and knows nothing of the others.
+    BoardDisplacementOnly,
 }
 
 /// Scraping settings.
@@ -182,7 +185,10 @@ pub fn run(model: &Model, o: &ScrapeOptions, run: &RunOptions, progress: &mut dy
         let desired = Wrench { force_tool_n: Vector3::new(0.0, 0.0, f_d), torque_tool_nm: Vector3::zeros() };
         let input = match o.wrist {
             WristSource::HostFromWrench => WristInput::MeasuredWrench(measured),
-            WristSource::BoardDisplacement => WristInput::BoardDisplacement(board.step(&measured, &desired, run.dt_s)),
+            WristSource::Board => WristInput::BoardDisplacement { displacement: board.step(&measured, &desired, run.dt_s), wrench: Some(measured) },
+            WristSource::BoardDisplacementOnly => {
+                WristInput::BoardDisplacement { displacement: board.step(&measured, &desired, run.dt_s), wrench: None }
+            }
         };
         let adm_active = contact || f_d > 0.0;
         let disp = if adm_active { host.displacement_for(&input, &desired, run.dt_s) } else { Default::default() };
@@ -190,8 +196,8 @@ pub fn run(model: &Model, o: &ScrapeOptions, run: &RunOptions, progress: &mut dy
         // displacement (one tick late).
         let expected_force_world = match o.wrist {
             WristSource::HostFromWrench => f_world,
-            WristSource::BoardDisplacement if adm_active => r_tool * host.implied_measured.force_tool_n,
-            WristSource::BoardDisplacement => Vector3::zeros(),
+            _ if adm_active => r_tool * host.implied_measured.force_tool_n,
+            _ => Vector3::zeros(),
         };
         let alpha = run.dt_s / (0.1 + run.dt_s);
         force_filtered += (expected_force_world - force_filtered) * alpha;
@@ -240,7 +246,8 @@ pub fn run(model: &Model, o: &ScrapeOptions, run: &RunOptions, progress: &mut dy
         "wrist input: {}",
         match o.wrist {
             WristSource::HostFromWrench => "measured wrench, admittance integrated on the host",
-            WristSource::BoardDisplacement => "wrist-board admittance displacement",
+            WristSource::Board => "wrist-board admittance displacement and F/T reading",
+            WristSource::BoardDisplacementOnly => "wrist-board admittance displacement only (wrench reconstructed on the compliant axis)",
         }
     )];
     Ok(st.finish(Some((o.force_n, force_target)), "scrape", notes))

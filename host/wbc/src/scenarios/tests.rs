@@ -13,23 +13,18 @@ fn scraped(report: &ScenarioReport) -> Vec<&TickRecord> {
     report.ticks.iter().filter(|t| t.phase == "scrape").collect()
 }
 
-/// Both input paths of the admittance task. The board path knows only the wrench along the
-/// compliant axis (reconstructed from the displacement), so it runs on a frictionless coil here:
-/// with the 6 N of inter-layer friction unknown to the controller our robot loses balance (see the
-/// crate README, "What the board path cannot see").
+/// Both input paths of the admittance task: the measured wrench, and the wrist board's
+/// displacement (with its F/T reading, which the equation of motion needs).
 #[test]
 fn scraping_at_20_n_keeps_balance_and_tracks_the_force_from_either_wrist_input() {
     let model = Model::humanoid().unwrap();
-    for wrist in [scrape::WristSource::HostFromWrench, scrape::WristSource::BoardDisplacement] {
-        let mut o = scrape::ScrapeOptions { wrist, ..scrape::ScrapeOptions::default() };
-        if wrist == scrape::WristSource::BoardDisplacement {
-            o.bobbin.interlayer_friction = 0.0;
-        }
+    for wrist in [scrape::WristSource::HostFromWrench, scrape::WristSource::Board] {
+        let o = scrape::ScrapeOptions { wrist, ..scrape::ScrapeOptions::default() };
         let paper_timing = RunOptions { time_scale: 1.0, ..quick() };
         let r = scrape::run(&model, &o, &paper_timing, &mut |_| {}).unwrap();
         let s = &r.summary;
         assert!(!s.fell, "{wrist:?}: {:?}", r.events);
-        assert!(s.min_zmp_margin_m > 0.02, "{wrist:?}: ZMP margin {}", s.min_zmp_margin_m);
+        assert!(s.min_zmp_margin_m > 0.03, "{wrist:?}: ZMP margin {}", s.min_zmp_margin_m);
         let mean = s.force_mean_n.unwrap();
         assert!((mean - 20.0).abs() < 3.0, "{wrist:?}: mean force {mean}");
         // The force is really there during the scrape, and gone after the release.
@@ -41,6 +36,19 @@ fn scraping_at_20_n_keeps_balance_and_tracks_the_force_from_either_wrist_input()
         let lean = scraped(&r).iter().map(|t| t.com_m[0]).fold(f64::NEG_INFINITY, f64::max);
         assert!(lean > r.ticks[0].com_m[0] + 0.02, "{wrist:?}: CoM lean {lean}");
     }
+}
+
+/// With the displacement alone the controller does not know the wrench off the compliant axis: on a
+/// frictionless coil it still stands and touches the belt, but tracks the force poorly (the figure
+/// is in the crate README).
+#[test]
+fn displacement_only_board_input_stands_but_tracks_worse() {
+    let model = Model::humanoid().unwrap();
+    let mut o = scrape::ScrapeOptions { wrist: scrape::WristSource::BoardDisplacementOnly, ..Default::default() };
+    o.bobbin.interlayer_friction = 0.0;
+    let r = scrape::run(&model, &o, &RunOptions { time_scale: 1.0, ..quick() }, &mut |_| {}).unwrap();
+    assert!(!r.summary.fell, "{:?}", r.events);
+    assert!(scraped(&r).iter().any(|t| t.force_normal_n > 5.0));
 }
 
 #[test]
