@@ -132,16 +132,43 @@ impl Admittance {
 
     /// One step of eqs. 2-5 with measured wrench `measured` (environment on tool) and desired
     /// exerted wrench `desired`, both tool frame; returns the new displacement.
-    pub fn step(&mut self, measured: &Wrench, desired: &Wrench, dt_s: f64) -> AdmittanceDisplacement {
+    pub fn step(
+        &mut self,
+        measured: &Wrench,
+        desired: &Wrench,
+        dt_s: f64,
+    ) -> AdmittanceDisplacement {
         self.implied_measured = *measured;
         let g = &self.gains;
         for i in 0..3 {
             let df = measured.force_tool_n[i] + desired.force_tool_n[i];
-            let (x, xd) = (&mut self.displacement.translation_tool_m[i], &mut self.rate.translation_tool_m[i]);
-            axis_step(g.mass_kg[i], g.damping_n_s_m[i], g.stiffness_n_m[i], df, x, xd, dt_s);
+            let (x, xd) = (
+                &mut self.displacement.translation_tool_m[i],
+                &mut self.rate.translation_tool_m[i],
+            );
+            axis_step(
+                g.mass_kg[i],
+                g.damping_n_s_m[i],
+                g.stiffness_n_m[i],
+                df,
+                x,
+                xd,
+                dt_s,
+            );
             let dt = measured.torque_tool_nm[i] + desired.torque_tool_nm[i];
-            let (x, xd) = (&mut self.displacement.rotation_tool_rad[i], &mut self.rate.rotation_tool_rad[i]);
-            axis_step(g.inertia_kg_m2[i], g.damping_nm_s_rad[i], g.stiffness_nm_rad[i], dt, x, xd, dt_s);
+            let (x, xd) = (
+                &mut self.displacement.rotation_tool_rad[i],
+                &mut self.rate.rotation_tool_rad[i],
+            );
+            axis_step(
+                g.inertia_kg_m2[i],
+                g.damping_nm_s_rad[i],
+                g.stiffness_nm_rad[i],
+                dt,
+                x,
+                xd,
+                dt_s,
+            );
         }
         self.displacement
     }
@@ -153,9 +180,17 @@ impl Admittance {
     /// differences are exactly its rate and acceleration; the result is the wrench that produced
     /// this displacement):
     /// `F_mea = M dx'' + D dx' + K dx - F_d` on the compliant axes (zero on stiff ones).
-    pub fn displacement_for(&mut self, input: &WristInput, desired: &Wrench, dt_s: f64) -> AdmittanceDisplacement {
+    pub fn displacement_for(
+        &mut self,
+        input: &WristInput,
+        desired: &Wrench,
+        dt_s: f64,
+    ) -> AdmittanceDisplacement {
         match input {
-            WristInput::BoardDisplacement { displacement: d, wrench } => {
+            WristInput::BoardDisplacement {
+                displacement: d,
+                wrench,
+            } => {
                 let g = self.gains;
                 let (x0, v0) = (self.displacement, self.rate);
                 let v1 = AdmittanceDisplacement {
@@ -201,12 +236,18 @@ mod tests {
     fn settles_where_eq_2_says_against_a_spring() {
         let mut a = Admittance::new(AdmittanceGains::paper_scraping());
         let (k_env, gap, fd) = (2000.0, 0.03, 20.0);
-        let desired = Wrench { force_tool_n: Vector3::new(0.0, 0.0, fd), ..Wrench::default() };
+        let desired = Wrench {
+            force_tool_n: Vector3::new(0.0, 0.0, fd),
+            ..Wrench::default()
+        };
         let mut f = 0.0;
         for _ in 0..60_000 {
             let pen = (a.displacement.translation_tool_m.z - gap).max(0.0);
             f = k_env * pen;
-            let measured = Wrench { force_tool_n: Vector3::new(0.0, 0.0, -f), ..Wrench::default() };
+            let measured = Wrench {
+                force_tool_n: Vector3::new(0.0, 0.0, -f),
+                ..Wrench::default()
+            };
             a.step(&measured, &desired, 1e-3);
         }
         let dx = (fd + k_env * gap) / (20.0 + k_env);
@@ -221,14 +262,32 @@ mod tests {
     fn board_displacement_passes_through_and_gives_back_the_wrench() {
         let gains = AdmittanceGains::paper_scraping();
         let (mut board, mut host) = (Admittance::new(gains), Admittance::new(gains));
-        let desired = Wrench { force_tool_n: Vector3::new(0.0, 0.0, 20.0), ..Wrench::default() };
+        let desired = Wrench {
+            force_tool_n: Vector3::new(0.0, 0.0, 20.0),
+            ..Wrench::default()
+        };
         for k in 0..3000 {
-            let f = -(2000.0 * (board.displacement.translation_tool_m.z - 0.01).max(0.0)) + (k as f64 * 0.01).sin();
-            let measured = Wrench { force_tool_n: Vector3::new(0.0, 0.0, f), ..Wrench::default() };
+            let f = -(2000.0 * (board.displacement.translation_tool_m.z - 0.01).max(0.0))
+                + (k as f64 * 0.01).sin();
+            let measured = Wrench {
+                force_tool_n: Vector3::new(0.0, 0.0, f),
+                ..Wrench::default()
+            };
             let d = board.step(&measured, &desired, 2e-3);
-            let got = host.displacement_for(&WristInput::BoardDisplacement { displacement: d, wrench: None }, &desired, 2e-3);
+            let got = host.displacement_for(
+                &WristInput::BoardDisplacement {
+                    displacement: d,
+                    wrench: None,
+                },
+                &desired,
+                2e-3,
+            );
             assert_eq!(got, d);
-            assert_relative_eq!(host.implied_measured.force_tool_n.z, measured.force_tool_n.z, epsilon = 1e-6);
+            assert_relative_eq!(
+                host.implied_measured.force_tool_n.z,
+                measured.force_tool_n.z,
+                epsilon = 1e-6
+            );
         }
     }
 }

@@ -56,9 +56,15 @@ pub fn convex_hull(mut pts: Vec<Point2<f64>>) -> Vec<Point2<f64>> {
     let mut hull: Vec<Point2<f64>> = Vec::new();
     for pass in 0..2 {
         let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &Point2<f64>>> = if pass == 0 { Box::new(pts.iter()) } else { Box::new(pts.iter().rev()) };
+        let iter: Box<dyn Iterator<Item = &Point2<f64>>> = if pass == 0 {
+            Box::new(pts.iter())
+        } else {
+            Box::new(pts.iter().rev())
+        };
         for p in iter {
-            while hull.len() >= start + 2 && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], p) <= 0.0 {
+            while hull.len() >= start + 2
+                && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], p) <= 0.0
+            {
                 hull.pop();
             }
             hull.push(*p);
@@ -70,18 +76,47 @@ pub fn convex_hull(mut pts: Vec<Point2<f64>>) -> Vec<Point2<f64>> {
 
 /// Contact state of a foot from its wrench `[force; moment about the sole origin]` (world axes),
 /// CoP p = o + (-n_y / f_z, n_x / f_z) for a level sole at o.
-pub fn foot_state(wrench: &Vector6<f64>, sole_pose: &Isometry3<f64>, sole: &SoleRect, mu: f64) -> FootState {
-    let (f, n) = (Vector3::new(wrench[0], wrench[1], wrench[2]), Vector3::new(wrench[3], wrench[4], wrench[5]));
+pub fn foot_state(
+    wrench: &Vector6<f64>,
+    sole_pose: &Isometry3<f64>,
+    sole: &SoleRect,
+    mu: f64,
+) -> FootState {
+    let (f, n) = (
+        Vector3::new(wrench[0], wrench[1], wrench[2]),
+        Vector3::new(wrench[3], wrench[4], wrench[5]),
+    );
     let o = sole_pose.translation.vector;
     let fz = f.z;
-    let cop = if fz > 1e-6 { Vector2::new(o.x - n.y / fz, o.y + n.x / fz) } else { Vector2::new(o.x, o.y) };
-    let poly: Vec<Point2<f64>> = sole.corners().iter().map(|c| {
-        let w = sole_pose * nalgebra::Point3::from(*c);
-        Point2::new(w.x, w.y)
-    }).collect();
-    let margin = if fz > 1e-6 { polygon_margin(&poly, &Point2::from(cop)) } else { f64::NEG_INFINITY };
+    let cop = if fz > 1e-6 {
+        Vector2::new(o.x - n.y / fz, o.y + n.x / fz)
+    } else {
+        Vector2::new(o.x, o.y)
+    };
+    let poly: Vec<Point2<f64>> = sole
+        .corners()
+        .iter()
+        .map(|c| {
+            let w = sole_pose * nalgebra::Point3::from(*c);
+            Point2::new(w.x, w.y)
+        })
+        .collect();
+    let margin = if fz > 1e-6 {
+        polygon_margin(&poly, &Point2::from(cop))
+    } else {
+        f64::NEG_INFINITY
+    };
     let ft = (f.x * f.x + f.y * f.y).sqrt();
-    FootState { fz_n: fz, cop_world_m: [cop.x, cop.y], margin_m: margin, friction_use: if fz > 1e-6 { ft / (mu * fz) } else { f64::INFINITY } }
+    FootState {
+        fz_n: fz,
+        cop_world_m: [cop.x, cop.y],
+        margin_m: margin,
+        friction_use: if fz > 1e-6 {
+            ft / (mu * fz)
+        } else {
+            f64::INFINITY
+        },
+    }
 }
 
 /// Total CoP (ZMP) of several foot wrenches, world floor (m).
@@ -100,7 +135,12 @@ pub fn total_cop(feet: &[FootState]) -> Vector2<f64> {
 
 /// Quasi-static ZMP (module doc equation) for CoM `com`, mass `mass_kg`, force `f_on_robot_n` at
 /// `point_m` (world).
-pub fn static_zmp(com: &Vector3<f64>, mass_kg: f64, f_on_robot_n: &Vector3<f64>, point_m: &Vector3<f64>) -> Vector2<f64> {
+pub fn static_zmp(
+    com: &Vector3<f64>,
+    mass_kg: f64,
+    f_on_robot_n: &Vector3<f64>,
+    point_m: &Vector3<f64>,
+) -> Vector2<f64> {
     let mg = mass_kg * GRAVITY_M_S2;
     let f = f_on_robot_n;
     let den = mg - f.z;
@@ -111,7 +151,12 @@ pub fn static_zmp(com: &Vector3<f64>, mass_kg: f64, f_on_robot_n: &Vector3<f64>,
 }
 
 /// CoM (x, y) that puts the quasi-static ZMP at `zmp` (inverse of [`static_zmp`]).
-pub fn compensating_com(zmp: &Vector2<f64>, mass_kg: f64, f_on_robot_n: &Vector3<f64>, point_m: &Vector3<f64>) -> Vector2<f64> {
+pub fn compensating_com(
+    zmp: &Vector2<f64>,
+    mass_kg: f64,
+    f_on_robot_n: &Vector3<f64>,
+    point_m: &Vector3<f64>,
+) -> Vector2<f64> {
     let mg = mass_kg * GRAVITY_M_S2;
     let f = f_on_robot_n;
     Vector2::new(
@@ -136,7 +181,12 @@ pub struct BalancePolicy {
 
 impl Default for BalancePolicy {
     fn default() -> Self {
-        Self { com_edge_clearance_m: 0.04, min_zmp_margin_m: 0.03, stop_margin_m: 0.015, regulate_com: true }
+        Self {
+            com_edge_clearance_m: 0.04,
+            min_zmp_margin_m: 0.03,
+            stop_margin_m: 0.015,
+            regulate_com: true,
+        }
     }
 }
 
@@ -185,12 +235,18 @@ impl BalanceMonitor {
     pub fn new(policy: BalancePolicy, soles: &[(Isometry3<f64>, SoleRect)], mass_kg: f64) -> Self {
         let pts = soles
             .iter()
-            .flat_map(|(pose, rect)| rect.corners().map(|c| {
-                let w = pose * nalgebra::Point3::from(c);
-                Point2::new(w.x, w.y)
-            }))
+            .flat_map(|(pose, rect)| {
+                rect.corners().map(|c| {
+                    let w = pose * nalgebra::Point3::from(c);
+                    Point2::new(w.x, w.y)
+                })
+            })
             .collect();
-        Self { policy, support: convex_hull(pts), mass_kg }
+        Self {
+            policy,
+            support: convex_hull(pts),
+            mass_kg,
+        }
     }
 
     /// Margin of a point in the support polygon (m).
@@ -222,15 +278,29 @@ impl BalanceMonitor {
     }
 
     /// CoM reference that keeps the ZMP at `zmp_target` under the force, clamped (the "lean" reaction).
-    pub fn com_reference(&self, zmp_target: &Vector2<f64>, f_on_robot_n: &Vector3<f64>, point_m: &Vector3<f64>) -> Vector2<f64> {
-        let want = if self.policy.regulate_com { compensating_com(zmp_target, self.mass_kg, f_on_robot_n, point_m) } else { *zmp_target };
+    pub fn com_reference(
+        &self,
+        zmp_target: &Vector2<f64>,
+        f_on_robot_n: &Vector3<f64>,
+        point_m: &Vector3<f64>,
+    ) -> Vector2<f64> {
+        let want = if self.policy.regulate_com {
+            compensating_com(zmp_target, self.mass_kg, f_on_robot_n, point_m)
+        } else {
+            *zmp_target
+        };
         self.clamp_com(&want, zmp_target)
     }
 
     /// Largest force magnitude along `dir_on_robot` (unit, the reaction on the robot) at `point_m`
     /// whose quasi-static ZMP keeps `min_zmp_margin_m`, with the CoM at its best allowed lean (or
     /// kept at `zmp_target` when CoM regulation is off). Bisection on [0, 500] N.
-    pub fn max_force(&self, zmp_target: &Vector2<f64>, dir_on_robot: &Vector3<f64>, point_m: &Vector3<f64>) -> f64 {
+    pub fn max_force(
+        &self,
+        zmp_target: &Vector2<f64>,
+        dir_on_robot: &Vector3<f64>,
+        point_m: &Vector3<f64>,
+    ) -> f64 {
         let feasible = |s: f64| {
             let f = dir_on_robot * s;
             let c = self.com_reference(zmp_target, &f, point_m);
@@ -276,13 +346,23 @@ mod tests {
     /// The static ZMP equals the CoP computed from the wrench that balances gravity and F.
     #[test]
     fn static_zmp_matches_the_balancing_wrench() {
-        let (m, c, f, p) = (60.0, Vector3::new(0.03, 0.01, 0.8), Vector3::new(-20.0, 5.0, 10.0), Vector3::new(0.4, -0.1, 1.0));
+        let (m, c, f, p) = (
+            60.0,
+            Vector3::new(0.03, 0.01, 0.8),
+            Vector3::new(-20.0, 5.0, 10.0),
+            Vector3::new(0.4, -0.1, 1.0),
+        );
         let w = Vector3::new(0.0, 0.0, -m * GRAVITY_M_S2);
         // Ground force and moment about the origin balance weight and F.
         let fg = -(w + f);
         let ng = -(c.cross(&w) + p.cross(&f));
         let wrench = Vector6::new(fg.x, fg.y, fg.z, ng.x, ng.y, ng.z);
-        let rect = SoleRect { x_min: -1.0, x_max: 1.0, y_min: -1.0, y_max: 1.0 };
+        let rect = SoleRect {
+            x_min: -1.0,
+            x_max: 1.0,
+            y_min: -1.0,
+            y_max: 1.0,
+        };
         let st = foot_state(&wrench, &Isometry3::identity(), &rect, 0.6);
         let zmp = static_zmp(&c, m, &f, &p);
         assert_relative_eq!(st.cop_world_m[0], zmp.x, epsilon = 1e-12);
@@ -291,7 +371,12 @@ mod tests {
 
     #[test]
     fn hull_margin_and_max_force() {
-        let rect = SoleRect { x_min: -0.1, x_max: 0.14, y_min: -0.07, y_max: 0.07 };
+        let rect = SoleRect {
+            x_min: -0.1,
+            x_max: 0.14,
+            y_min: -0.07,
+            y_max: 0.07,
+        };
         let l = Isometry3::translation(0.0, 0.09, 0.0);
         let r = Isometry3::translation(0.0, -0.09, 0.0);
         let mon = BalanceMonitor::new(BalancePolicy::default(), &[(l, rect), (r, rect)], 63.0);
@@ -309,6 +394,10 @@ mod tests {
         // At the limit the predicted margin is the policy's.
         let f = dir * without;
         let zmp = static_zmp(&Vector3::new(centre.x, centre.y, 0.0), 63.0, &f, &p);
-        assert_relative_eq!(off.margin(&zmp), off.policy.min_zmp_margin_m, epsilon = 1e-6);
+        assert_relative_eq!(
+            off.margin(&zmp),
+            off.policy.min_zmp_margin_m,
+            epsilon = 1e-6
+        );
     }
 }

@@ -21,7 +21,9 @@
 use crate::dynamics::Robot;
 use crate::model::{Configuration, FrameId, Model};
 use crate::qp::{ActiveSetSolver, QpProblem, QpSolver};
-use crate::tasks::{AdmittanceTask, ComTask, CopTask, OrientationTask, PdGains, PoseTask, PostureTask};
+use crate::tasks::{
+    AdmittanceTask, ComTask, CopTask, OrientationTask, PdGains, PoseTask, PostureTask,
+};
 use crate::WbcError;
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, UnitQuaternion, Vector2, Vector3, Vector6};
 use std::time::Instant;
@@ -49,10 +51,18 @@ impl SoleRect {
     pub fn from_box(model: &Model, frame: FrameId) -> Result<Self, WbcError> {
         let f = &model.frames[frame.0];
         let (pose, size) = f.collision_box.ok_or_else(|| {
-            WbcError::UrdfModel(format!("sole link `{}` has no <collision><box> to give its rectangle", f.name))
+            WbcError::UrdfModel(format!(
+                "sole link `{}` has no <collision><box> to give its rectangle",
+                f.name
+            ))
         })?;
         let c = pose.translation.vector;
-        Ok(Self { x_min: c.x - size.x / 2.0, x_max: c.x + size.x / 2.0, y_min: c.y - size.y / 2.0, y_max: c.y + size.y / 2.0 })
+        Ok(Self {
+            x_min: c.x - size.x / 2.0,
+            x_max: c.x + size.x / 2.0,
+            y_min: c.y - size.y / 2.0,
+            y_max: c.y + size.y / 2.0,
+        })
     }
 
     /// Corners counter-clockwise from front-left (sole frame, z = 0).
@@ -67,7 +77,10 @@ impl SoleRect {
 
     /// Centre (sole frame).
     pub fn centre(&self) -> Vector2<f64> {
-        Vector2::new(0.5 * (self.x_min + self.x_max), 0.5 * (self.y_min + self.y_max))
+        Vector2::new(
+            0.5 * (self.x_min + self.x_max),
+            0.5 * (self.y_min + self.y_max),
+        )
     }
 }
 
@@ -104,7 +117,15 @@ pub struct ControllerConfig {
 
 impl Default for ControllerConfig {
     fn default() -> Self {
-        Self { dt_s: 1e-3, friction_mu: 0.6, contact_damping: 20.0, joint_limit_horizon_s: 0.05, joint_limit_margin: 0.02, reg_vdot: 1e-4, reg_lambda: 1e-6 }
+        Self {
+            dt_s: 1e-3,
+            friction_mu: 0.6,
+            contact_damping: 20.0,
+            joint_limit_horizon_s: 0.05,
+            joint_limit_margin: 0.02,
+            reg_vdot: 1e-4,
+            reg_lambda: 1e-6,
+        }
     }
 }
 
@@ -186,19 +207,37 @@ pub struct WholeBodyController {
     zero_nv: DVector<f64>,
 }
 
-fn frame_rows(robot: &Robot, f: FrameId, jac: &mut DMatrix<f64>) -> (Isometry3<f64>, Vector6<f64>, Vector6<f64>) {
+fn frame_rows(
+    robot: &Robot,
+    f: FrameId,
+    jac: &mut DMatrix<f64>,
+) -> (Isometry3<f64>, Vector6<f64>, Vector6<f64>) {
     robot.frame_jacobian(f, jac);
-    (robot.frame_pose(f), robot.frame_velocity(f), robot.frame_jdot_v(f))
+    (
+        robot.frame_pose(f),
+        robot.frame_velocity(f),
+        robot.frame_jdot_v(f),
+    )
 }
 
 impl WholeBodyController {
     /// A controller for `model` standing on `feet`, tasks holding configuration `q0`, solving with
     /// the active-set solver. Hand task off until a scenario sets it.
-    pub fn new(model: Model, feet: Vec<Foot>, hand: FrameId, q0: &Configuration, config: ControllerConfig) -> Result<Self, WbcError> {
+    pub fn new(
+        model: Model,
+        feet: Vec<Foot>,
+        hand: FrameId,
+        q0: &Configuration,
+        config: ControllerConfig,
+    ) -> Result<Self, WbcError> {
         let torso_f = model.frame("torso")?;
         let waist_f = model.frame("pelvis")?;
         if !(config.dt_s > 0.0 && config.dt_s.is_finite()) {
-            return Err(WbcError::BadValue { what: "control period dt_s".into(), value: config.dt_s, reason: "must be > 0".into() });
+            return Err(WbcError::BadValue {
+                what: "control period dt_s".into(),
+                value: config.dt_s,
+                reason: "must be > 0".into(),
+            });
         }
         let nv = model.nv();
         let nj = model.nj();
@@ -217,18 +256,36 @@ impl WholeBodyController {
         let weight = robot.mass_kg() * crate::model::GRAVITY_M_S2 / feet.len().max(1) as f64;
         let cop = feet
             .iter()
-            .map(|f| CopTask { weight_cop: 1e-3, weight_force: 1e-4, target_cop_sole_m: f.sole.centre(), target_fz_n: weight })
+            .map(|f| CopTask {
+                weight_cop: 1e-3,
+                weight_force: 1e-4,
+                target_cop_sole_m: f.sole.centre(),
+                target_fz_n: weight,
+            })
             .collect();
-        let orient = |f: FrameId, w: f64| OrientationTask { weight: w, gains: PdGains::critical(10.0), target: robot.frame_pose(f).rotation };
+        let orient = |f: FrameId, w: f64| OrientationTask {
+            weight: w,
+            gains: PdGains::critical(10.0),
+            target: robot.frame_pose(f).rotation,
+        };
         let torso = (torso_f, orient(torso_f, 100.0));
         let waist = (waist_f, orient(waist_f, 100.0));
         let hand_pose = robot.frame_pose(hand);
         Ok(Self {
-            com: ComTask { weight: Vector3::new(1000.0, 1000.0, 1000.0), gains: PdGains::critical(6.0), target_m: robot.com(), target_vel_m_s: Vector3::zeros() },
+            com: ComTask {
+                weight: Vector3::new(1000.0, 1000.0, 1000.0),
+                gains: PdGains::critical(6.0),
+                target_m: robot.com(),
+                target_vel_m_s: Vector3::zeros(),
+            },
             cop,
             torso,
             waist,
-            posture: PostureTask { weight: 1.0, gains: PdGains::critical(5.0), target: q0.joints.clone() },
+            posture: PostureTask {
+                weight: 1.0,
+                gains: PdGains::critical(5.0),
+                target: q0.joints.clone(),
+            },
             hand: (
                 hand,
                 PoseTask {
@@ -291,8 +348,12 @@ impl WholeBodyController {
     /// Variable names, one per QP column (for the export format).
     pub fn variable_names(&self) -> Vec<String> {
         let m = self.robot.model();
-        let mut names: Vec<String> =
-            ["base_vx", "base_vy", "base_vz", "base_wx", "base_wy", "base_wz"].iter().map(|s| format!("vdot:{s}")).collect();
+        let mut names: Vec<String> = [
+            "base_vx", "base_vy", "base_vz", "base_wx", "base_wy", "base_wz",
+        ]
+        .iter()
+        .map(|s| format!("vdot:{s}"))
+        .collect();
         names.extend(m.joint_names().iter().map(|j| format!("vdot:{j}")));
         for f in &self.feet {
             for c in 0..4 {
@@ -325,7 +386,10 @@ impl WholeBodyController {
         let w = cols.len();
         let a = self.rows.view((0, cols.start), (k, w));
         let b = self.rhs.rows(0, k);
-        self.qp.h.view_mut((cols.start, cols.start), (w, w)).gemm_tr(1.0, &a, &a, 1.0);
+        self.qp
+            .h
+            .view_mut((cols.start, cols.start), (w, w))
+            .gemm_tr(1.0, &a, &a, 1.0);
         self.qp.g.rows_mut(cols.start, w).gemv_tr(-1.0, &a, &b, 1.0);
     }
 
@@ -343,7 +407,12 @@ impl WholeBodyController {
 
     /// One control tick: update the model at (q, v), build the QP, solve it, return torques.
     /// `external` is the wrench the hand is expected to receive (measured, or the admittance target).
-    pub fn tick(&mut self, q: &Configuration, v: &DVector<f64>, external: Option<&ExternalWrench>) -> Result<TickOutput, WbcError> {
+    pub fn tick(
+        &mut self,
+        q: &Configuration,
+        v: &DVector<f64>,
+        external: Option<&ExternalWrench>,
+    ) -> Result<TickOutput, WbcError> {
         let t0 = Instant::now();
         self.robot.update(q, v)?;
         self.robot.mass_matrix(&mut self.mass);
@@ -380,7 +449,11 @@ impl WholeBodyController {
         })
     }
 
-    fn build(&mut self, v: &DVector<f64>, external: Option<&ExternalWrench>) -> Result<(), WbcError> {
+    fn build(
+        &mut self,
+        v: &DVector<f64>,
+        external: Option<&ExternalWrench>,
+    ) -> Result<(), WbcError> {
         let model_nv = self.robot.model().nv();
         let nj = self.robot.model().nj();
         let nv = model_nv;
@@ -401,7 +474,12 @@ impl WholeBodyController {
             let (pose, vel, drift) = frame_rows(&self.robot, self.feet[c].frame, &mut self.jac);
             let rot = pose.rotation;
             let g = &mut self.gens[c];
-            let edges = [Vector3::new(mu, 0.0, 1.0), Vector3::new(-mu, 0.0, 1.0), Vector3::new(0.0, mu, 1.0), Vector3::new(0.0, -mu, 1.0)];
+            let edges = [
+                Vector3::new(mu, 0.0, 1.0),
+                Vector3::new(-mu, 0.0, 1.0),
+                Vector3::new(0.0, mu, 1.0),
+                Vector3::new(0.0, -mu, 1.0),
+            ];
             for (k, corner) in self.feet[c].sole.corners().iter().enumerate() {
                 let r = rot * corner;
                 for (e, edge) in edges.iter().enumerate() {
@@ -412,7 +490,9 @@ impl WholeBodyController {
                     g.fixed_view_mut::<3, 1>(3, col).copy_from(&m);
                 }
             }
-            let mut qc = self.q_contact.columns_mut(c * LAMBDAS_PER_FOOT, LAMBDAS_PER_FOOT);
+            let mut qc = self
+                .q_contact
+                .columns_mut(c * LAMBDAS_PER_FOOT, LAMBDAS_PER_FOOT);
             qc.gemm_tr(1.0, &self.jac, g, 0.0);
             let row0 = 6 + 6 * c;
             for r in 0..6 {
@@ -448,16 +528,27 @@ impl WholeBodyController {
             self.qp.c_upper[j] = lim.effort + shift;
             let (qj, qd) = (self.robot.q().joints[j], v[r]);
             let t2 = horizon * horizon;
-            let (upper, lower) = (lim.upper - self.config.joint_limit_margin, lim.lower + self.config.joint_limit_margin);
+            let (upper, lower) = (
+                lim.upper - self.config.joint_limit_margin,
+                lim.lower + self.config.joint_limit_margin,
+            );
             let hi = (2.0 * (upper - qj - qd * horizon) / t2).min((lim.velocity - qd) / horizon);
             let lo = (2.0 * (lower - qj - qd * horizon) / t2).max((-lim.velocity - qd) / horizon);
-            let (lo, hi) = if lo > hi { (0.5 * (lo + hi), 0.5 * (lo + hi)) } else { (lo, hi) };
+            let (lo, hi) = if lo > hi {
+                (0.5 * (lo + hi), 0.5 * (lo + hi))
+            } else {
+                (lo, hi)
+            };
             self.qp.c_lower[nj + j] = lo;
             self.qp.c_upper[nj + j] = hi;
         }
         // Regularisation.
         for i in 0..n {
-            self.qp.h[(i, i)] += if i < nv { self.config.reg_vdot } else { self.config.reg_lambda };
+            self.qp.h[(i, i)] += if i < nv {
+                self.config.reg_vdot
+            } else {
+                self.config.reg_lambda
+            };
         }
         self.add_com_task();
         self.add_orientation_task(true);
@@ -483,7 +574,11 @@ impl WholeBodyController {
     }
 
     fn add_orientation_task(&mut self, torso: bool) {
-        let (f, task) = if torso { self.torso.clone() } else { self.waist.clone() };
+        let (f, task) = if torso {
+            self.torso.clone()
+        } else {
+            self.waist.clone()
+        };
         let (pose, vel, drift) = frame_rows(&self.robot, f, &mut self.jac);
         let e = (task.target * pose.rotation.inverse()).scaled_axis();
         let w = Vector3::new(vel[3], vel[4], vel[5]);
@@ -520,16 +615,43 @@ impl WholeBodyController {
             if !active {
                 continue;
             }
-            let target = if shifted { adm.shifted_target(&task.target) } else { task.target };
+            let target = if shifted {
+                adm.shifted_target(&task.target)
+            } else {
+                task.target
+            };
             let e = PoseTask::error(&target, &pose);
             let ed = task.target_vel - vel;
             let gains = if shifted { adm.gains } else { task.gains };
             let a = gains.acceleration(&task.target_acc, &e, &ed) - drift;
             let mut weights = [0.0; 6];
             for i in 0..3 {
-                let (lin_c, ang_c) = (adm.active && adm.translation_axes[i], adm.active && adm.rotation_axes[i]);
-                weights[i] = if shifted { if lin_c { adm.weight } else { 0.0 } } else if lin_c { 0.0 } else { task.weight_lin[i] };
-                weights[3 + i] = if shifted { if ang_c { adm.weight } else { 0.0 } } else if ang_c { 0.0 } else { task.weight_ang[i] };
+                let (lin_c, ang_c) = (
+                    adm.active && adm.translation_axes[i],
+                    adm.active && adm.rotation_axes[i],
+                );
+                weights[i] = if shifted {
+                    if lin_c {
+                        adm.weight
+                    } else {
+                        0.0
+                    }
+                } else if lin_c {
+                    0.0
+                } else {
+                    task.weight_lin[i]
+                };
+                weights[3 + i] = if shifted {
+                    if ang_c {
+                        adm.weight
+                    } else {
+                        0.0
+                    }
+                } else if ang_c {
+                    0.0
+                } else {
+                    task.weight_ang[i]
+                };
             }
             // Rows in tool axes: [R*^T 0; 0 R*^T] J.
             self.rows.fill(0.0);
@@ -576,14 +698,24 @@ impl WholeBodyController {
             self.rhs[0] = 0.0;
             self.rhs[1] = 0.0;
             self.rhs[2] = t.target_fz_n;
-            self.add_cost(3, &[t.weight_cop, t.weight_cop, t.weight_force], nv + c * LAMBDAS_PER_FOOT..nv + (c + 1) * LAMBDAS_PER_FOOT);
+            self.add_cost(
+                3,
+                &[t.weight_cop, t.weight_cop, t.weight_force],
+                nv + c * LAMBDAS_PER_FOOT..nv + (c + 1) * LAMBDAS_PER_FOOT,
+            );
         }
     }
 
     /// Sets the torso and waist orientation targets to yaw `yaw_rad` and pitch `pitch_rad`
     /// (torso only) in the world.
-    pub fn set_body_orientation(&mut self, torso_yaw_rad: f64, torso_pitch_rad: f64, waist_yaw_rad: f64) {
-        self.torso.1.target = UnitQuaternion::from_euler_angles(0.0, torso_pitch_rad, torso_yaw_rad);
+    pub fn set_body_orientation(
+        &mut self,
+        torso_yaw_rad: f64,
+        torso_pitch_rad: f64,
+        waist_yaw_rad: f64,
+    ) {
+        self.torso.1.target =
+            UnitQuaternion::from_euler_angles(0.0, torso_pitch_rad, torso_yaw_rad);
         self.waist.1.target = UnitQuaternion::from_euler_angles(0.0, 0.0, waist_yaw_rad);
     }
 }

@@ -125,7 +125,13 @@ struct ScrapeArgs {
 #[derive(clap::Args)]
 struct PickArgs {
     /// Grasp point x,y,z in the world frame (m; floor, midway between the feet).
-    #[arg(long, value_delimiter = ',', num_args = 3, requires = "pre_grasp", conflicts_with = "grasp_json")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        num_args = 3,
+        requires = "pre_grasp",
+        conflicts_with = "grasp_json"
+    )]
     grasp: Option<Vec<f64>>,
     /// Pre-grasp point x,y,z in the world frame (m).
     #[arg(long, value_delimiter = ',', num_args = 3, requires = "grasp")]
@@ -175,14 +181,21 @@ fn run_options(c: &CommonRun, record_every: Option<usize>) -> anyhow::Result<Run
 fn progress_bar(label: &str) -> indicatif::ProgressBar {
     let bar = indicatif::ProgressBar::new(1000);
     bar.set_style(
-        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {percent}% {elapsed} (eta {eta})")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        indicatif::ProgressStyle::with_template(
+            "{msg} [{bar:40}] {percent}% {elapsed} (eta {eta})",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     bar.set_message(label.to_string());
     bar
 }
 
-fn run_scrape(force_n: f64, wrist: Wrist, c: &CommonRun, record_every: Option<usize>) -> anyhow::Result<ScenarioReport> {
+fn run_scrape(
+    force_n: f64,
+    wrist: Wrist,
+    c: &CommonRun,
+    record_every: Option<usize>,
+) -> anyhow::Result<ScenarioReport> {
     let model = Model::humanoid()?;
     let options = scrape::ScrapeOptions {
         force_n,
@@ -195,7 +208,9 @@ fn run_scrape(force_n: f64, wrist: Wrist, c: &CommonRun, record_every: Option<us
     };
     let run = run_options(c, record_every)?;
     let bar = progress_bar(&format!("scrape {force_n} N"));
-    let report = scrape::run(&model, &options, &run, &mut |f| bar.set_position((f * 1000.0) as u64))?;
+    let report = scrape::run(&model, &options, &run, &mut |f| {
+        bar.set_position((f * 1000.0) as u64)
+    })?;
     bar.finish_and_clear();
     Ok(report)
 }
@@ -210,19 +225,29 @@ fn point(v: &[f64], what: &str) -> anyhow::Result<[f64; 3]> {
 fn run_pick(a: &PickArgs) -> anyhow::Result<ScenarioReport> {
     let mut options = pick::PickOptions::default();
     if let Some(path) = &a.grasp_json {
-        let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
         options.point = pick::parse_grasp_points(&text, &path.display().to_string())?[0];
     } else if let (Some(g), Some(p)) = (&a.grasp, &a.pre_grasp) {
-        options.point = pick::GraspPoint { grasp_m: point(g, "--grasp")?, pre_grasp_m: point(p, "--pre-grasp")? };
+        options.point = pick::GraspPoint {
+            grasp_m: point(g, "--grasp")?,
+            pre_grasp_m: point(p, "--pre-grasp")?,
+        };
     }
     run_pick_with(&options, &a.run, None)
 }
 
-fn run_pick_with(options: &pick::PickOptions, c: &CommonRun, record_every: Option<usize>) -> anyhow::Result<ScenarioReport> {
+fn run_pick_with(
+    options: &pick::PickOptions,
+    c: &CommonRun,
+    record_every: Option<usize>,
+) -> anyhow::Result<ScenarioReport> {
     let model = Model::humanoid()?;
     let run = run_options(c, record_every)?;
     let bar = progress_bar("squat and pick");
-    let report = pick::run(&model, options, &run, &mut |f| bar.set_position((f * 1000.0) as u64))?;
+    let report = pick::run(&model, options, &run, &mut |f| {
+        bar.set_position((f * 1000.0) as u64)
+    })?;
     bar.finish_and_clear();
     Ok(report)
 }
@@ -256,11 +281,17 @@ fn export(a: ExportArgs) -> anyhow::Result<()> {
         ScenarioName::Scrape => run_scrape(a.force_n, Wrist::Wrench, &a.run, Some(a.every))?,
         ScenarioName::Pick => run_pick_with(&pick::PickOptions::default(), &a.run, Some(a.every))?,
     };
-    let file = std::fs::File::create(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let file =
+        std::fs::File::create(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let mut w = std::io::BufWriter::new(file);
     write_recorded(&mut w, &report.qps, &a.out.display().to_string())?;
     drop(w);
-    println!("wrote {} problems ({} variables each) to {}", report.qps.len(), report.qps.first().map_or(0, |q| q.problem.n()), a.out.display());
+    println!(
+        "wrote {} problems ({} variables each) to {}",
+        report.qps.len(),
+        report.qps.first().map_or(0, |q| q.problem.n()),
+        a.out.display()
+    );
     if a.compare {
         let file = std::fs::File::open(&a.out)?;
         let back = read_recorded(std::io::BufReader::new(file), &a.out.display().to_string())?;
@@ -279,7 +310,9 @@ fn export(a: ExportArgs) -> anyhow::Result<()> {
 }
 
 fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
-    (0..m.nrows()).map(|i| m.row(i).iter().copied().collect()).collect()
+    (0..m.nrows())
+        .map(|i| m.row(i).iter().copied().collect())
+        .collect()
 }
 
 fn inspect(a: InspectArgs) -> anyhow::Result<()> {
@@ -291,12 +324,18 @@ fn inspect(a: InspectArgs) -> anyhow::Result<()> {
         None => Configuration::zero(&model),
         Some(s) if s.trim_start().starts_with('{') => Configuration::parse_json(&model, s, "--q")?,
         Some(path) => {
-            let text = std::fs::read_to_string(path).with_context(|| format!("reading --q file {path}"))?;
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("reading --q file {path}"))?;
             Configuration::parse_json(&model, &text, path)?
         }
     };
     let frames: Vec<String> = if a.frames.is_empty() {
-        model.frames.iter().map(|f| f.name.clone()).filter(|n| n.ends_with("_force_sensor") || n.ends_with("_tcp") || n.ends_with("_sole")).collect()
+        model
+            .frames
+            .iter()
+            .map(|f| f.name.clone())
+            .filter(|n| n.ends_with("_force_sensor") || n.ends_with("_tcp") || n.ends_with("_sole"))
+            .collect()
     } else {
         a.frames.clone()
     };
@@ -324,7 +363,12 @@ fn inspect(a: InspectArgs) -> anyhow::Result<()> {
         );
     }
     let com = robot.com();
-    let mut velocity_names: Vec<String> = ["base_vx", "base_vy", "base_vz", "base_wx", "base_wy", "base_wz"].iter().map(|s| s.to_string()).collect();
+    let mut velocity_names: Vec<String> = [
+        "base_vx", "base_vy", "base_vz", "base_wx", "base_wy", "base_wz",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
     velocity_names.extend(model.joint_names().iter().map(|s| s.to_string()));
     let out = serde_json::json!({
         "robot": model.name,

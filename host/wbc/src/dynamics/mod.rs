@@ -15,7 +15,9 @@ pub mod spatial;
 
 use crate::model::{Configuration, FrameId, JointKind, Model, GRAVITY_M_S2};
 use crate::WbcError;
-use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{
+    DMatrix, DVector, Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3, Vector6,
+};
 use spatial::{ang, cross_force, cross_motion, lin, spatial, SpatialInertia};
 
 #[derive(Debug, Clone)]
@@ -108,7 +110,11 @@ impl Robot {
     pub fn update(&mut self, q: &Configuration, v: &DVector<f64>) -> Result<(), WbcError> {
         q.validate(&self.model)?;
         if v.len() != self.model.nv() {
-            return Err(WbcError::Dimension { what: "velocity".into(), expected: self.model.nv(), got: v.len() });
+            return Err(WbcError::Dimension {
+                what: "velocity".into(),
+                expected: self.model.nv(),
+                got: v.len(),
+            });
         }
         crate::error::check_finite("velocity", v.as_slice())?;
         self.update_unchecked(q, v);
@@ -132,7 +138,12 @@ impl Robot {
         for i in 0..self.model.bodies.len() {
             let b = &self.model.bodies[i];
             let (pose, s, vel, acc_bias) = match b.parent {
-                None => (Isometry3::from_parts(Translation3::from(p0), q.base_orientation_world), Vector6::zeros(), vel0, Vector6::zeros()),
+                None => (
+                    Isometry3::from_parts(Translation3::from(p0), q.base_orientation_world),
+                    Vector6::zeros(),
+                    vel0,
+                    Vector6::zeros(),
+                ),
                 Some(p) => {
                     let par = &self.bodies[p];
                     let joint = par.pose_world * b.pose_parent_joint;
@@ -141,12 +152,19 @@ impl Robot {
                     let qi = q.joints[i - 1];
                     let (pose, s) = match b.kind {
                         JointKind::Revolute => {
-                            let r = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_unchecked(b.axis), qi);
-                            (Isometry3::from_parts(joint.translation, joint.rotation * r), spatial(a, pj.cross(&a)))
+                            let r = UnitQuaternion::from_axis_angle(
+                                &nalgebra::Unit::new_unchecked(b.axis),
+                                qi,
+                            );
+                            (
+                                Isometry3::from_parts(joint.translation, joint.rotation * r),
+                                spatial(a, pj.cross(&a)),
+                            )
                         }
-                        JointKind::Prismatic => {
-                            (Isometry3::from_parts(Translation3::from(pj + a * qi), joint.rotation), spatial(Vector3::zeros(), a))
-                        }
+                        JointKind::Prismatic => (
+                            Isometry3::from_parts(Translation3::from(pj + a * qi), joint.rotation),
+                            spatial(Vector3::zeros(), a),
+                        ),
                     };
                     let sq = s * v[5 + i];
                     let vel = par.vel + sq;
@@ -165,7 +183,11 @@ impl Robot {
             st.vel = vel;
             st.acc_bias = acc_bias;
             st.com_world_m = com;
-            st.inertia = SpatialInertia::new(inr.mass_kg, &com, &(rot * inr.inertia_com_body * rot.transpose()));
+            st.inertia = SpatialInertia::new(
+                inr.mass_kg,
+                &com,
+                &(rot * inr.inertia_com_body * rot.transpose()),
+            );
         }
         for i in 0..self.bodies.len() {
             self.composite[i] = self.bodies[i].inertia;
@@ -252,7 +274,11 @@ impl Robot {
     pub fn com_jacobian(&self, out: &mut DMatrix<f64>) {
         let m = self.total_mass_kg;
         for k in 0..self.model.nv() {
-            let sub = if k < 6 { &self.composite[0] } else { &self.composite[k - 5] };
+            let sub = if k < 6 {
+                &self.composite[0]
+            } else {
+                &self.composite[k - 5]
+            };
             let s = self.motion_subspace(k);
             let col = (lin(&s) * sub.mass_kg + ang(&s).cross(&sub.h)) / m;
             out.fixed_view_mut::<3, 1>(0, k).copy_from(&col);
@@ -329,7 +355,10 @@ impl Robot {
 
     /// Kinetic energy T = 1/2 sum_i V_i . I_i V_i = 1/2 v^T M v (J).
     pub fn kinetic_energy_j(&self) -> f64 {
-        self.bodies.iter().map(|b| 0.5 * b.vel.dot(&b.inertia.apply(&b.vel))).sum()
+        self.bodies
+            .iter()
+            .map(|b| 0.5 * b.vel.dot(&b.inertia.apply(&b.vel)))
+            .sum()
     }
 
     /// Potential energy U = m g c_z (J).

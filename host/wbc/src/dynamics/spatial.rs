@@ -54,7 +54,11 @@ pub struct SpatialInertia {
 impl SpatialInertia {
     /// Zero inertia.
     pub fn zero() -> Self {
-        Self { mass_kg: 0.0, h: Vector3::zeros(), i_origin: Matrix3::zeros() }
+        Self {
+            mass_kg: 0.0,
+            h: Vector3::zeros(),
+            i_origin: Matrix3::zeros(),
+        }
     }
 
     /// From mass, centre of mass `c_world_m` and inertia about the centre of mass in world axes.
@@ -63,7 +67,8 @@ impl SpatialInertia {
         Self {
             mass_kg,
             h: c * mass_kg,
-            i_origin: i_com_world + (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * mass_kg,
+            i_origin: i_com_world
+                + (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * mass_kg,
         }
     }
 
@@ -71,7 +76,10 @@ impl SpatialInertia {
     #[inline]
     pub fn apply(&self, v: &Vector6<f64>) -> Vector6<f64> {
         let (w, vl) = (ang(v), lin(v));
-        spatial(self.i_origin * w + self.h.cross(&vl), vl * self.mass_kg - self.h.cross(&w))
+        spatial(
+            self.i_origin * w + self.h.cross(&vl),
+            vl * self.mass_kg - self.h.cross(&w),
+        )
     }
 
     /// Adds another inertia (both about the world origin).

@@ -13,7 +13,11 @@ fn humanoid() -> Robot {
 fn random_state(robot: &Robot, rng: &mut StdRng) -> (Configuration, DVector<f64>) {
     let m = robot.model();
     let mut q = Configuration::zero(m);
-    q.base_position_world_m = Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(0.0..1.0));
+    q.base_position_world_m = Vector3::new(
+        rng.random_range(-1.0..1.0),
+        rng.random_range(-1.0..1.0),
+        rng.random_range(0.0..1.0),
+    );
     q.base_orientation_world = UnitQuaternion::from_scaled_axis(Vector3::new(
         rng.random_range(-2.0..2.0),
         rng.random_range(-2.0..2.0),
@@ -44,7 +48,14 @@ fn shipped_model_has_the_documented_structure() {
     assert_eq!(m.nv(), 38);
     assert!((60.0..=65.0).contains(&m.mass_kg()), "mass {}", m.mass_kg());
     assert_eq!(m.force_sensor_frames().len(), 4);
-    for name in ["r_gripper_tcp", "l_sole", "r_sole", "camera", "torso", "pelvis"] {
+    for name in [
+        "r_gripper_tcp",
+        "l_sole",
+        "r_sole",
+        "camera",
+        "torso",
+        "pelvis",
+    ] {
         m.frame(name).unwrap();
     }
     let sole = &m.frames[m.frame("r_sole").unwrap().0];
@@ -74,7 +85,12 @@ fn frame_jacobians_match_finite_differences() {
                 let dp = (plus.translation.vector - minus.translation.vector) / (2.0 * eps);
                 let dr = rot_diff(&minus, &plus) / (2.0 * eps);
                 for r in 0..3 {
-                    assert!((jac[(r, k)] - dp[r]).abs() < 1e-6, "{name} lin col {k}: {} vs {}", jac[(r, k)], dp[r]);
+                    assert!(
+                        (jac[(r, k)] - dp[r]).abs() < 1e-6,
+                        "{name} lin col {k}: {} vs {}",
+                        jac[(r, k)],
+                        dp[r]
+                    );
                     assert!((jac[(3 + r, k)] - dr[r]).abs() < 1e-6, "{name} ang col {k}");
                 }
             }
@@ -111,10 +127,18 @@ fn jdot_v_matches_the_derivative_of_j_v_along_the_motion() {
             let fd = (fp - fm) / (2.0 * eps);
             let cd = (cp - cm) / (2.0 * eps);
             for r in 0..6 {
-                assert!((drift[r] - fd[r]).abs() < 1e-5 * (1.0 + fd[r].abs()), "{name} row {r}: {} vs {}", drift[r], fd[r]);
+                assert!(
+                    (drift[r] - fd[r]).abs() < 1e-5 * (1.0 + fd[r].abs()),
+                    "{name} row {r}: {} vs {}",
+                    drift[r],
+                    fd[r]
+                );
             }
             for r in 0..3 {
-                assert!((com_drift[r] - cd[r]).abs() < 1e-5 * (1.0 + cd[r].abs()), "com row {r}");
+                assert!(
+                    (com_drift[r] - cd[r]).abs() < 1e-5 * (1.0 + cd[r].abs()),
+                    "com row {r}"
+                );
             }
         }
         let _ = nv;
@@ -163,7 +187,11 @@ fn mass_matrix_is_symmetric_positive_definite_with_the_right_base_block() {
         robot.mass_matrix(&mut m);
         assert_relative_eq!(m.clone(), m.transpose(), epsilon = 1e-12);
         let eig = m.clone().symmetric_eigen();
-        assert!(eig.eigenvalues.min() > 1e-6, "min eigenvalue {}", eig.eigenvalues.min());
+        assert!(
+            eig.eigenvalues.min() > 1e-6,
+            "min eigenvalue {}",
+            eig.eigenvalues.min()
+        );
         // Base linear block: total mass times identity (base twist in the base frame).
         let mass = robot.mass_kg();
         for a in 0..3 {
@@ -172,7 +200,11 @@ fn mass_matrix_is_symmetric_positive_definite_with_the_right_base_block() {
             }
         }
         // 1/2 v^T M v equals the kinetic energy summed over bodies.
-        assert_relative_eq!(0.5 * v.dot(&(&m * &v)), robot.kinetic_energy_j(), max_relative = 1e-12);
+        assert_relative_eq!(
+            0.5 * v.dot(&(&m * &v)),
+            robot.kinetic_energy_j(),
+            max_relative = 1e-12
+        );
     }
 }
 
@@ -192,7 +224,10 @@ fn rnea_equals_mass_matrix_times_acceleration_plus_bias() {
         robot.rnea(&a, &mut tau);
         let expect = &m * &a + &h;
         for r in 0..nv {
-            assert!((tau[r] - expect[r]).abs() < 1e-9 * (1.0 + expect[r].abs()), "row {r}");
+            assert!(
+                (tau[r] - expect[r]).abs() < 1e-9 * (1.0 + expect[r].abs()),
+                "row {r}"
+            );
         }
     }
 }
@@ -220,7 +255,10 @@ fn coriolis_satisfies_the_skew_symmetry_identity() {
         let mdot = (&mp - &mm) / (2.0 * eps);
         let lhs = v.dot(&(&mdot * &v));
         let rhs = 2.0 * v.dot(&(&h - &g));
-        assert!((lhs - rhs).abs() < 1e-5 * (1.0 + rhs.abs()), "{lhs} vs {rhs}");
+        assert!(
+            (lhs - rhs).abs() < 1e-5 * (1.0 + rhs.abs()),
+            "{lhs} vs {rhs}"
+        );
     }
 }
 
@@ -247,7 +285,10 @@ fn energy_rate_equals_power_of_the_inverse_dynamics_forces() {
             robot.kinetic_energy_j() + robot.potential_energy_j()
         };
         let rate = (energy(eps) - energy(-eps)) / (2.0 * eps);
-        assert!((rate - power).abs() < 1e-4 * (1.0 + power.abs()), "{rate} vs {power}");
+        assert!(
+            (rate - power).abs() < 1e-4 * (1.0 + power.abs()),
+            "{rate} vs {power}"
+        );
     }
 }
 
@@ -289,7 +330,12 @@ fn free_floating_robot_falls_at_g() {
         let weight = Vector3::new(0.0, 0.0, -robot.mass_kg() * GRAVITY_M_S2);
         let expect = spatial(c.cross(&weight), weight);
         for r in 0..6 {
-            assert!((rate[r] - expect[r]).abs() < 1e-4 * (1.0 + expect[r].abs()), "row {r}: {} vs {}", rate[r], expect[r]);
+            assert!(
+                (rate[r] - expect[r]).abs() < 1e-4 * (1.0 + expect[r].abs()),
+                "row {r}: {} vs {}",
+                rate[r],
+                expect[r]
+            );
         }
         let _ = p0;
     }

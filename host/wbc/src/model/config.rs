@@ -54,7 +54,9 @@ impl Configuration {
         let phi = Vector3::new(v[3], v[4], v[5]) * dt_s;
         let t = phi.norm();
         let k = phi.cross_matrix();
-        let (a, b) = if t < 1e-6 { (0.5 - t * t / 24.0, 1.0 / 6.0 - t * t / 120.0) } else {
+        let (a, b) = if t < 1e-6 {
+            (0.5 - t * t / 24.0, 1.0 / 6.0 - t * t / 120.0)
+        } else {
             ((1.0 - t.cos()) / (t * t), (t - t.sin()) / (t * t * t))
         };
         let vmat = nalgebra::Matrix3::identity() + k * a + k * k * b;
@@ -68,10 +70,17 @@ impl Configuration {
     /// Checks lengths and finiteness against `model`.
     pub fn validate(&self, model: &Model) -> Result<(), WbcError> {
         if self.joints.len() != model.nj() {
-            return Err(WbcError::Dimension { what: "joint positions".into(), expected: model.nj(), got: self.joints.len() });
+            return Err(WbcError::Dimension {
+                what: "joint positions".into(),
+                expected: model.nj(),
+                got: self.joints.len(),
+            });
         }
         crate::error::check_finite("base position (m)", self.base_position_world_m.as_slice())?;
-        crate::error::check_finite("base quaternion", self.base_orientation_world.coords.as_slice())?;
+        crate::error::check_finite(
+            "base quaternion",
+            self.base_orientation_world.coords.as_slice(),
+        )?;
         crate::error::check_finite("joint positions", self.joints.as_slice())
     }
 
@@ -105,7 +114,10 @@ impl Configuration {
     /// Parses the JSON form from text; `source` names the input in errors.
     pub fn parse_json(model: &Model, text: &str, source: &str) -> Result<Self, WbcError> {
         let json: ConfigurationJson =
-            serde_json::from_str(text).map_err(|e| WbcError::BadInput { what: source.into(), reason: e.to_string() })?;
+            serde_json::from_str(text).map_err(|e| WbcError::BadInput {
+                what: source.into(),
+                reason: e.to_string(),
+            })?;
         Self::from_json(model, &json)
     }
 
@@ -115,7 +127,12 @@ impl Configuration {
         ConfigurationJson {
             base_position_m: Some(self.base_position_world_m.into()),
             base_quaternion_wxyz: Some([q.w, q.x, q.y, q.z]),
-            joints_rad: model.joint_names().into_iter().map(String::from).zip(self.joints.iter().copied()).collect(),
+            joints_rad: model
+                .joint_names()
+                .into_iter()
+                .map(String::from)
+                .zip(self.joints.iter().copied())
+                .collect(),
         }
     }
 }

@@ -52,7 +52,11 @@ pub struct BodyInertia {
 impl BodyInertia {
     /// No mass.
     pub fn zero() -> Self {
-        Self { mass_kg: 0.0, com_body_m: Vector3::zeros(), inertia_com_body: Matrix3::zeros() }
+        Self {
+            mass_kg: 0.0,
+            com_body_m: Vector3::zeros(),
+            inertia_com_body: Matrix3::zeros(),
+        }
     }
 
     /// Adds `other`, given in a frame placed at `pose_self_other` in this body's frame: masses add,
@@ -68,12 +72,18 @@ impl BodyInertia {
         let m1 = self.mass_kg;
         let m = m1 + m2;
         let c = (self.com_body_m * m1 + c2.coords * m2) / m;
-        let shift = |d: Vector3<f64>, mass: f64| (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * mass;
+        let shift = |d: Vector3<f64>, mass: f64| {
+            (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * mass
+        };
         let i = self.inertia_com_body
             + shift(self.com_body_m - c, m1)
             + r.matrix() * other.inertia_com_body * r.matrix().transpose()
             + shift(c2.coords - c, m2);
-        *self = Self { mass_kg: m, com_body_m: c, inertia_com_body: i };
+        *self = Self {
+            mass_kg: m,
+            com_body_m: c,
+            inertia_com_body: i,
+        };
     }
 }
 
@@ -161,7 +171,10 @@ impl Model {
             .iter()
             .position(|f| f.name == name)
             .map(FrameId)
-            .ok_or_else(|| crate::WbcError::UnknownName { kind: "frame", name: name.into() })
+            .ok_or_else(|| crate::WbcError::UnknownName {
+                kind: "frame",
+                name: name.into(),
+            })
     }
 
     /// Joint index (0-based, velocity index minus 6) by URDF joint name.
@@ -170,18 +183,28 @@ impl Model {
             .iter()
             .skip(1)
             .position(|b| b.joint_name == name)
-            .ok_or_else(|| crate::WbcError::UnknownName { kind: "joint", name: name.into() })
+            .ok_or_else(|| crate::WbcError::UnknownName {
+                kind: "joint",
+                name: name.into(),
+            })
     }
 
     /// Joint names in velocity order.
     pub fn joint_names(&self) -> Vec<&str> {
-        self.bodies.iter().skip(1).map(|b| b.joint_name.as_str()).collect()
+        self.bodies
+            .iter()
+            .skip(1)
+            .map(|b| b.joint_name.as_str())
+            .collect()
     }
 
     /// Frames that carry a force/torque sensor: by this crate's convention, links whose name ends
     /// in `_force_sensor` (URDF has no standard sensor element).
     pub fn force_sensor_frames(&self) -> Vec<FrameId> {
-        (0..self.frames.len()).filter(|&i| self.frames[i].name.ends_with("_force_sensor")).map(FrameId).collect()
+        (0..self.frames.len())
+            .filter(|&i| self.frames[i].name.ends_with("_force_sensor"))
+            .map(FrameId)
+            .collect()
     }
 }
 

@@ -30,13 +30,19 @@ fn fixed_links_merge_by_the_parallel_axis_theorem() {
     let tip = m.frame("tip").unwrap();
     assert_eq!(m.frames[tip.0].body, 1);
     assert_eq!(m.joint("j1").unwrap(), 0);
-    assert!(matches!(m.joint("nope"), Err(crate::WbcError::UnknownName { .. })));
+    assert!(matches!(
+        m.joint("nope"),
+        Err(crate::WbcError::UnknownName { .. })
+    ));
 }
 
 #[test]
 fn bad_urdf_inputs_are_named_errors() {
     let e = Model::from_urdf_str("<robot", "bad.urdf").unwrap_err();
-    assert!(matches!(e, crate::WbcError::UrdfParse { ref path, .. } if path == "bad.urdf"), "{e}");
+    assert!(
+        matches!(e, crate::WbcError::UrdfParse { ref path, .. } if path == "bad.urdf"),
+        "{e}"
+    );
     let floating = TWO_LINKS.replace("type=\"revolute\"", "type=\"floating\"");
     let e = Model::from_urdf_str(&floating, "t").unwrap_err();
     assert!(e.to_string().contains("j1"), "{e}");
@@ -47,21 +53,33 @@ fn bad_urdf_inputs_are_named_errors() {
     let e = Model::from_urdf_str(&neg, "t").unwrap_err();
     assert!(e.to_string().contains("base"), "{e}");
     let axis = TWO_LINKS.replace("axis xyz=\"0 1 0\"", "axis xyz=\"0 0 0\"");
-    assert!(Model::from_urdf_str(&axis, "t").unwrap_err().to_string().contains("axis"));
+    assert!(Model::from_urdf_str(&axis, "t")
+        .unwrap_err()
+        .to_string()
+        .contains("axis"));
 }
 
 #[test]
 fn configuration_json_round_trips_and_rejects_unknown_joints() {
     let m = Model::from_urdf_str(TWO_LINKS, "t").unwrap();
-    let q = Configuration::parse_json(&m, r#"{"joints_rad": {"j1": 0.5}, "base_position_m": [0, 0, 1]}"#, "q").unwrap();
+    let q = Configuration::parse_json(
+        &m,
+        r#"{"joints_rad": {"j1": 0.5}, "base_position_m": [0, 0, 1]}"#,
+        "q",
+    )
+    .unwrap();
     assert_relative_eq!(q.joints[0], 0.5);
     let back = Configuration::from_json(&m, &q.to_json(&m)).unwrap();
     assert_eq!(back, q);
     let e = Configuration::parse_json(&m, r#"{"joints_rad": {"j9": 0.5}}"#, "q").unwrap_err();
     assert!(e.to_string().contains("j9"));
-    let e = Configuration::parse_json(&m, r#"{"base_quaternion_wxyz": [0, 0, 0, 0]}"#, "q").unwrap_err();
+    let e = Configuration::parse_json(&m, r#"{"base_quaternion_wxyz": [0, 0, 0, 0]}"#, "q")
+        .unwrap_err();
     assert!(e.to_string().contains("quaternion"));
-    assert!(Configuration::parse_json(&m, "{", "q.json").unwrap_err().to_string().contains("q.json"));
+    assert!(Configuration::parse_json(&m, "{", "q.json")
+        .unwrap_err()
+        .to_string()
+        .contains("q.json"));
 }
 
 #[test]
@@ -71,5 +89,9 @@ fn se3_integration_follows_a_constant_body_twist() {
     let mut q = Configuration::zero(&m);
     let v = nalgebra::DVector::from_vec(vec![1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
     q.integrate(&v, std::f64::consts::PI);
-    assert_relative_eq!(q.base_position_world_m, nalgebra::Vector3::new(0.0, 2.0, 0.0), epsilon = 1e-12);
+    assert_relative_eq!(
+        q.base_position_world_m,
+        nalgebra::Vector3::new(0.0, 2.0, 0.0),
+        epsilon = 1e-12
+    );
 }

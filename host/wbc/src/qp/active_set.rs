@@ -71,19 +71,28 @@ fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
 }
 
 fn fail(reason: impl Into<String>) -> WbcError {
-    WbcError::QpFailed { solver: SOLVER, reason: reason.into() }
+    WbcError::QpFailed {
+        solver: SOLVER,
+        reason: reason.into(),
+    }
 }
 
 impl ActiveSetSolver {
     /// A solver with warm start on; buffers grow on the first solve.
     pub fn new() -> Self {
-        Self { warm_start: true, ..Self::default() }
+        Self {
+            warm_start: true,
+            ..Self::default()
+        }
     }
 
     /// Indices (into the one-sided list: row i of C gives `2 i` for its lower bound and `2 i + 1`
     /// for its upper bound) of the inequalities active at the last solution.
     pub fn active_inequalities(&self) -> impl Iterator<Item = usize> + '_ {
-        self.active.iter().filter(|&&a| a >= self.m_eq).map(move |&a| a - self.m_eq)
+        self.active
+            .iter()
+            .filter(|&&a| a >= self.m_eq)
+            .map(move |&a| a - self.m_eq)
     }
 
     fn load(&mut self, p: &QpProblem) {
@@ -162,7 +171,9 @@ impl ActiveSetSolver {
             for c in 0..n {
                 let pivot = a[c * n + c];
                 if !(pivot > 1e-14 * (1.0 + h[(c, c)].abs())) {
-                    return Err(fail(format!("Hessian is not positive definite (pivot {pivot:e} at column {c})")));
+                    return Err(fail(format!(
+                        "Hessian is not positive definite (pivot {pivot:e} at column {c})"
+                    )));
                 }
                 let lcc = pivot.sqrt();
                 a[c * n + c] = lcc;
@@ -347,7 +358,12 @@ impl ActiveSetSolver {
     fn slack(&self, c: usize, x: &DVector<f64>) -> f64 {
         match self.unit[c] {
             Some((i, sign)) => sign * x[i] - self.rhs[c],
-            None => dot(&self.normals.as_slice()[c * self.n..(c + 1) * self.n], x.as_slice()) - self.rhs[c],
+            None => {
+                dot(
+                    &self.normals.as_slice()[c * self.n..(c + 1) * self.n],
+                    x.as_slice(),
+                ) - self.rhs[c]
+            }
         }
     }
 
@@ -394,11 +410,18 @@ impl QpSolver for ActiveSetSolver {
             *x = DVector::zeros(n);
         }
         // Unconstrained minimum x = -H^-1 g = -J J^T g.
-        self.np.iter_mut().zip(p.g.iter()).for_each(|(a, b)| *a = *b);
+        self.np
+            .iter_mut()
+            .zip(p.g.iter())
+            .for_each(|(a, b)| *a = *b);
         self.compute_d(None);
         x.fill(0.0);
         for k in 0..n {
-            axpy(-self.d[k], &self.j.as_slice()[k * n..(k + 1) * n], x.as_mut_slice());
+            axpy(
+                -self.d[k],
+                &self.j.as_slice()[k * n..(k + 1) * n],
+                x.as_mut_slice(),
+            );
         }
         self.active.clear();
         self.is_active.iter_mut().for_each(|a| *a = false);
@@ -411,14 +434,20 @@ impl QpSolver for ActiveSetSolver {
             self.update_z_r();
             let iq = self.active.len();
             let zn = dot(&self.z, &self.np);
-            let t2 = if zn.abs() > 1e-14 { -self.slack(i, x) / zn } else { 0.0 };
+            let t2 = if zn.abs() > 1e-14 {
+                -self.slack(i, x) / zn
+            } else {
+                0.0
+            };
             axpy(t2, &self.z, x.as_mut_slice());
             self.u[iq] = t2;
             for k in 0..iq {
                 self.u[k] -= t2 * self.rv[k];
             }
             if !self.add_constraint(i) {
-                return Err(fail(format!("equality {i} is linearly dependent on the others")));
+                return Err(fail(format!(
+                    "equality {i} is linearly dependent on the others"
+                )));
             }
         }
         let max_iter = 10 * (n + self.rhs.len()) + 100;
@@ -428,7 +457,9 @@ impl QpSolver for ActiveSetSolver {
             loop {
                 self.last_iterations += 1;
                 if self.last_iterations > max_iter {
-                    return Err(fail(format!("no convergence after {max_iter} active-set changes")));
+                    return Err(fail(format!(
+                        "no convergence after {max_iter} active-set changes"
+                    )));
                 }
                 let iq = self.active.len();
                 self.load_normal(c);
@@ -448,9 +479,16 @@ impl QpSolver for ActiveSetSolver {
                 let zz = dot(&self.z, &self.z);
                 let zn = dot(&self.z, &self.np);
                 let s = self.slack(c, x);
-                let t2 = if zz > 1e-24 && zn > 0.0 { -s / zn } else { f64::INFINITY };
+                let t2 = if zz > 1e-24 && zn > 0.0 {
+                    -s / zn
+                } else {
+                    f64::INFINITY
+                };
                 if t1.is_infinite() && t2.is_infinite() {
-                    return Err(fail(format!("infeasible: inequality {} cannot be satisfied", c - self.m_eq)));
+                    return Err(fail(format!(
+                        "infeasible: inequality {} cannot be satisfied",
+                        c - self.m_eq
+                    )));
                 }
                 let t = t1.min(t2);
                 if t2.is_finite() {
@@ -462,7 +500,10 @@ impl QpSolver for ActiveSetSolver {
                 self.u[iq] += t;
                 if t2.is_finite() && t2 <= t1 {
                     if !self.add_constraint(c) {
-                        return Err(fail(format!("degenerate: inequality {} is dependent on the active set", c - self.m_eq)));
+                        return Err(fail(format!(
+                            "degenerate: inequality {} is dependent on the active set",
+                            c - self.m_eq
+                        )));
                     }
                     continue 'outer;
                 }
@@ -473,7 +514,8 @@ impl QpSolver for ActiveSetSolver {
         }
         self.prev_active.clear();
         let m_eq = self.m_eq;
-        self.prev_active.extend(self.active.iter().copied().filter(|&a| a >= m_eq));
+        self.prev_active
+            .extend(self.active.iter().copied().filter(|&a| a >= m_eq));
         Ok(())
     }
 }

@@ -48,8 +48,12 @@ impl QpSolver for ClarabelSolver {
     fn solve(&mut self, p: &QpProblem, x: &mut DVector<f64>) -> Result<(), WbcError> {
         p.validate()?;
         let n = p.n();
-        let upper: Vec<usize> = (0..p.c.nrows()).filter(|&i| p.c_upper[i].is_finite()).collect();
-        let lower: Vec<usize> = (0..p.c.nrows()).filter(|&i| p.c_lower[i].is_finite()).collect();
+        let upper: Vec<usize> = (0..p.c.nrows())
+            .filter(|&i| p.c_upper[i].is_finite())
+            .collect();
+        let lower: Vec<usize> = (0..p.c.nrows())
+            .filter(|&i| p.c_lower[i].is_finite())
+            .collect();
         let cu = DMatrix::from_fn(upper.len(), n, |r, c| p.c[(upper[r], c)]);
         let cl = DMatrix::from_fn(lower.len(), n, |r, c| -p.c[(lower[r], c)]);
         let a = csc(&[&p.a_eq, &cu, &cl], false);
@@ -57,10 +61,19 @@ impl QpSolver for ClarabelSolver {
         let mut b: Vec<f64> = p.b_eq.iter().copied().collect();
         b.extend(upper.iter().map(|&i| p.c_upper[i]));
         b.extend(lower.iter().map(|&i| -p.c_lower[i]));
-        let cones = [SupportedConeT::ZeroConeT(p.a_eq.nrows()), SupportedConeT::NonnegativeConeT(upper.len() + lower.len())];
-        let settings = DefaultSettings { verbose: false, ..DefaultSettings::default() };
+        let cones = [
+            SupportedConeT::ZeroConeT(p.a_eq.nrows()),
+            SupportedConeT::NonnegativeConeT(upper.len() + lower.len()),
+        ];
+        let settings = DefaultSettings {
+            verbose: false,
+            ..DefaultSettings::default()
+        };
         let mut solver = DefaultSolver::new(&hp, p.g.as_slice(), &a, &b, &cones, settings)
-            .map_err(|e| WbcError::QpFailed { solver: "clarabel", reason: format!("{e:?}") })?;
+            .map_err(|e| WbcError::QpFailed {
+                solver: "clarabel",
+                reason: format!("{e:?}"),
+            })?;
         solver.solve();
         self.last_iterations = solver.solution.iterations;
         match solver.solution.status {
@@ -68,7 +81,10 @@ impl QpSolver for ClarabelSolver {
                 *x = DVector::from_column_slice(&solver.solution.x);
                 Ok(())
             }
-            s => Err(WbcError::QpFailed { solver: "clarabel", reason: format!("status {s:?}") }),
+            s => Err(WbcError::QpFailed {
+                solver: "clarabel",
+                reason: format!("status {s:?}"),
+            }),
         }
     }
 }

@@ -61,19 +61,32 @@ struct Solution {
 }
 
 fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
-    (0..m.nrows()).map(|i| m.row(i).iter().copied().collect()).collect()
+    (0..m.nrows())
+        .map(|i| m.row(i).iter().copied().collect())
+        .collect()
 }
 
 fn matrix(what: &str, rows: &[Vec<f64>], ncols: usize) -> Result<DMatrix<f64>, WbcError> {
     if let Some((i, r)) = rows.iter().enumerate().find(|(_, r)| r.len() != ncols) {
-        return Err(WbcError::Dimension { what: format!("{what} row {i}"), expected: ncols, got: r.len() });
+        return Err(WbcError::Dimension {
+            what: format!("{what} row {i}"),
+            expected: ncols,
+            got: r.len(),
+        });
     }
     Ok(DMatrix::from_fn(rows.len(), ncols, |i, j| rows[i][j]))
 }
 
 /// Writes records as JSON Lines.
-pub fn write_recorded(out: &mut impl Write, records: &[RecordedQp], path: &str) -> Result<(), WbcError> {
-    let io = |e: std::io::Error| WbcError::Io { path: path.into(), reason: e.to_string() };
+pub fn write_recorded(
+    out: &mut impl Write,
+    records: &[RecordedQp],
+    path: &str,
+) -> Result<(), WbcError> {
+    let io = |e: std::io::Error| WbcError::Io {
+        path: path.into(),
+        reason: e.to_string(),
+    };
     for r in records {
         let p = &r.problem;
         let bound = |v: f64| v.is_finite().then_some(v);
@@ -98,7 +111,10 @@ pub fn write_recorded(out: &mut impl Write, records: &[RecordedQp], path: &str) 
                 max_violation: p.max_violation(&r.x),
             },
         };
-        let line = serde_json::to_string(&rec).map_err(|e| WbcError::Io { path: path.into(), reason: e.to_string() })?;
+        let line = serde_json::to_string(&rec).map_err(|e| WbcError::Io {
+            path: path.into(),
+            reason: e.to_string(),
+        })?;
         writeln!(out, "{line}").map_err(io)?;
     }
     Ok(())
@@ -108,15 +124,24 @@ pub fn write_recorded(out: &mut impl Write, records: &[RecordedQp], path: &str) 
 pub fn read_recorded(input: impl BufRead, path: &str) -> Result<Vec<RecordedQp>, WbcError> {
     let mut out = Vec::new();
     for (ln, line) in input.lines().enumerate() {
-        let line = line.map_err(|e| WbcError::Io { path: path.into(), reason: e.to_string() })?;
+        let line = line.map_err(|e| WbcError::Io {
+            path: path.into(),
+            reason: e.to_string(),
+        })?;
         if line.trim().is_empty() {
             continue;
         }
         let what = format!("{path} line {}", ln + 1);
-        let bad = |reason: String| WbcError::BadInput { what: what.clone(), reason };
+        let bad = |reason: String| WbcError::BadInput {
+            what: what.clone(),
+            reason,
+        };
         let rec: Record = serde_json::from_str(&line).map_err(|e| bad(e.to_string()))?;
         if rec.format != FORMAT_VERSION {
-            return Err(bad(format!("format `{}`, expected `{FORMAT_VERSION}`", rec.format)));
+            return Err(bad(format!(
+                "format `{}`, expected `{FORMAT_VERSION}`",
+                rec.format
+            )));
         }
         let n = rec.n;
         let problem = QpProblem {
@@ -125,12 +150,21 @@ pub fn read_recorded(input: impl BufRead, path: &str) -> Result<Vec<RecordedQp>,
             a_eq: matrix("A_eq", &rec.a_eq, n)?,
             b_eq: DVector::from_vec(rec.b_eq),
             c: matrix("C", &rec.c, n)?,
-            c_lower: DVector::from_iterator(rec.c_lower.len(), rec.c_lower.iter().map(|v| v.unwrap_or(f64::NEG_INFINITY))),
-            c_upper: DVector::from_iterator(rec.c_upper.len(), rec.c_upper.iter().map(|v| v.unwrap_or(f64::INFINITY))),
+            c_lower: DVector::from_iterator(
+                rec.c_lower.len(),
+                rec.c_lower.iter().map(|v| v.unwrap_or(f64::NEG_INFINITY)),
+            ),
+            c_upper: DVector::from_iterator(
+                rec.c_upper.len(),
+                rec.c_upper.iter().map(|v| v.unwrap_or(f64::INFINITY)),
+            ),
         };
         problem.validate().map_err(|e| bad(e.to_string()))?;
         if rec.solution.x.len() != n {
-            return Err(bad(format!("solution has {} values, n = {n}", rec.solution.x.len())));
+            return Err(bad(format!(
+                "solution has {} values, n = {n}",
+                rec.solution.x.len()
+            )));
         }
         out.push(RecordedQp {
             scenario: rec.scenario,

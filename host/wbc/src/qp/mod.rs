@@ -77,7 +77,11 @@ impl QpProblem {
         ];
         for (what, got, expected) in dims {
             if got != expected {
-                return Err(WbcError::Dimension { what: what.into(), expected, got });
+                return Err(WbcError::Dimension {
+                    what: what.into(),
+                    expected,
+                    got,
+                });
             }
         }
         crate::error::check_finite("H", self.h.as_slice())?;
@@ -109,7 +113,9 @@ impl QpProblem {
         let cx = &self.c * x;
         let mut worst: f64 = if self.b_eq.is_empty() { 0.0 } else { eq };
         for i in 0..cx.len() {
-            worst = worst.max(self.c_lower[i] - cx[i]).max(cx[i] - self.c_upper[i]);
+            worst = worst
+                .max(self.c_lower[i] - cx[i])
+                .max(cx[i] - self.c_upper[i]);
         }
         worst.max(0.0)
     }

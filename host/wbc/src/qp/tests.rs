@@ -13,7 +13,13 @@ pub(crate) fn random_problem(rng: &mut StdRng, n: usize, m_eq: usize, m_in: usiz
     let x0 = DVector::from_fn(n, |_, _| rng.random_range(-1.0..1.0));
     p.a_eq = DMatrix::from_fn(m_eq, n, |_, _| rng.random_range(-1.0..1.0));
     p.b_eq = &p.a_eq * &x0;
-    p.c = DMatrix::from_fn(m_in, n, |_, _| if rng.random_range(0.0..1.0) < 0.3 { 0.0 } else { rng.random_range(-1.0..1.0) });
+    p.c = DMatrix::from_fn(m_in, n, |_, _| {
+        if rng.random_range(0.0..1.0) < 0.3 {
+            0.0
+        } else {
+            rng.random_range(-1.0..1.0)
+        }
+    });
     let cx = &p.c * &x0;
     for i in 0..m_in {
         let kind = rng.random_range(0..4);
@@ -43,12 +49,25 @@ fn active_set_matches_clarabel_on_random_problems() {
         let m_eq = rng.random_range(0..n / 2 + 1);
         let m_in = rng.random_range(0..2 * n);
         let p = random_problem(&mut rng, n, m_eq, m_in);
-        gi.solve(&p, &mut xa).unwrap_or_else(|e| panic!("trial {trial}: {e}"));
-        cl.solve(&p, &mut xc).unwrap_or_else(|e| panic!("trial {trial}: {e}"));
+        gi.solve(&p, &mut xa)
+            .unwrap_or_else(|e| panic!("trial {trial}: {e}"));
+        cl.solve(&p, &mut xc)
+            .unwrap_or_else(|e| panic!("trial {trial}: {e}"));
         let (fa, fc) = (p.objective(&xa), p.objective(&xc));
-        assert!(p.max_violation(&xa) < 1e-7, "trial {trial}: violation {}", p.max_violation(&xa));
-        assert!((fa - fc).abs() < 1e-6 * (1.0 + fc.abs()), "trial {trial}: objective {fa} vs {fc}");
-        assert!((&xa - &xc).amax() < 1e-4 * (1.0 + xc.amax()), "trial {trial}: x differs by {}", (&xa - &xc).amax());
+        assert!(
+            p.max_violation(&xa) < 1e-7,
+            "trial {trial}: violation {}",
+            p.max_violation(&xa)
+        );
+        assert!(
+            (fa - fc).abs() < 1e-6 * (1.0 + fc.abs()),
+            "trial {trial}: objective {fa} vs {fc}"
+        );
+        assert!(
+            (&xa - &xc).amax() < 1e-4 * (1.0 + xc.amax()),
+            "trial {trial}: x differs by {}",
+            (&xa - &xc).amax()
+        );
     }
 }
 
@@ -86,11 +105,19 @@ fn infeasible_and_malformed_problems_are_errors() {
     assert!(ClarabelSolver::default().solve(&p, &mut x).is_err());
     let mut bad = p.clone();
     bad.g[1] = f64::NAN;
-    assert!(ActiveSetSolver::new().solve(&bad, &mut x).unwrap_err().to_string().contains("g[1]"));
+    assert!(ActiveSetSolver::new()
+        .solve(&bad, &mut x)
+        .unwrap_err()
+        .to_string()
+        .contains("g[1]"));
     let mut not_pd = p.clone();
     not_pd.h[(1, 1)] = -1.0;
     not_pd.c_lower[0] = f64::NEG_INFINITY;
-    assert!(ActiveSetSolver::new().solve(&not_pd, &mut x).unwrap_err().to_string().contains("positive definite"));
+    assert!(ActiveSetSolver::new()
+        .solve(&not_pd, &mut x)
+        .unwrap_err()
+        .to_string()
+        .contains("positive definite"));
 }
 
 #[test]
@@ -114,7 +141,9 @@ fn export_round_trips_and_rejects_bad_records() {
     assert_eq!(back.len(), 1);
     assert_eq!(back[0].problem.c_lower, rec.problem.c_lower);
     assert!((&back[0].problem.h - &rec.problem.h).amax() < 1e-12);
-    let text = String::from_utf8(buf).unwrap().replace(FORMAT_VERSION, "other/9");
+    let text = String::from_utf8(buf)
+        .unwrap()
+        .replace(FORMAT_VERSION, "other/9");
     let e = read_recorded(std::io::Cursor::new(text.as_bytes()), "qp.jsonl").unwrap_err();
     assert!(e.to_string().contains("qp.jsonl line 1"), "{e}");
 }

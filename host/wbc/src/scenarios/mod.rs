@@ -42,11 +42,20 @@ pub fn standing_start(model: &Model) -> Result<(Configuration, Vec<Foot>), WbcEr
     let mut robot = Robot::new(model.clone());
     robot.update(&q, &DVector::zeros(model.nv()))?;
     let (l, r) = (model.frame("l_sole")?, model.frame("r_sole")?);
-    let mid = (robot.frame_pose(l).translation.vector + robot.frame_pose(r).translation.vector) / 2.0;
+    let mid =
+        (robot.frame_pose(l).translation.vector + robot.frame_pose(r).translation.vector) / 2.0;
     q.base_position_world_m -= mid;
     let feet = vec![
-        Foot { name: "left".into(), frame: l, sole: SoleRect::from_box(model, l)? },
-        Foot { name: "right".into(), frame: r, sole: SoleRect::from_box(model, r)? },
+        Foot {
+            name: "left".into(),
+            frame: l,
+            sole: SoleRect::from_box(model, l)?,
+        },
+        Foot {
+            name: "right".into(),
+            frame: r,
+            sole: SoleRect::from_box(model, r)?,
+        },
     ];
     Ok((q, feet))
 }
@@ -68,7 +77,12 @@ pub fn min_jerk(t_s: f64, duration_s: f64) -> (f64, f64, f64) {
 }
 
 /// Linear interpolation of points with the min-jerk profile: (position, velocity, acceleration).
-pub fn blend(a: &Vector3<f64>, b: &Vector3<f64>, t_s: f64, duration_s: f64) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+pub fn blend(
+    a: &Vector3<f64>,
+    b: &Vector3<f64>,
+    t_s: f64,
+    duration_s: f64,
+) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
     let (s, ds, dds) = min_jerk(t_s, duration_s);
     let d = b - a;
     (a + d * s, d * ds, d * dds)
@@ -98,7 +112,11 @@ mod start_and_blend_tests {
         let mut robot = Robot::new(model.clone());
         robot.update(&q, &DVector::zeros(model.nv())).unwrap();
         for f in &feet {
-            assert_relative_eq!(robot.frame_pose(f.frame).translation.vector.z, 0.0, epsilon = 1e-12);
+            assert_relative_eq!(
+                robot.frame_pose(f.frame).translation.vector.z,
+                0.0,
+                epsilon = 1e-12
+            );
         }
         let com = robot.com();
         assert!(com.z > 0.7 && com.z < 1.0, "com height {}", com.z);

@@ -30,7 +30,10 @@ struct VisionOutput {
 
 /// Reads grasp points in the vision output format; `source` names the input in errors.
 pub fn parse_grasp_points(text: &str, source: &str) -> Result<Vec<GraspPoint>, WbcError> {
-    let bad = |reason: String| WbcError::BadInput { what: source.into(), reason };
+    let bad = |reason: String| WbcError::BadInput {
+        what: source.into(),
+        reason,
+    };
     let out: VisionOutput = serde_json::from_str(text).map_err(|e| bad(e.to_string()))?;
     if out.frame != "world" {
         return Err(bad(format!("grasp points are in frame `{}`; this controller needs `world` (floor, between the feet)", out.frame)));
@@ -39,7 +42,10 @@ pub fn parse_grasp_points(text: &str, source: &str) -> Result<Vec<GraspPoint>, W
         return Err(bad("`grasp_points` is empty".into()));
     }
     for (i, g) in out.grasp_points.iter().enumerate() {
-        crate::error::check_finite(&format!("{source}: grasp_points[{i}]"), &[g.grasp_m, g.pre_grasp_m].concat())?;
+        crate::error::check_finite(
+            &format!("{source}: grasp_points[{i}]"),
+            &[g.grasp_m, g.pre_grasp_m].concat(),
+        )?;
     }
     Ok(out.grasp_points)
 }
@@ -68,7 +74,10 @@ pub struct PickOptions {
 impl Default for PickOptions {
     fn default() -> Self {
         Self {
-            point: GraspPoint { grasp_m: [0.38, -0.18, 0.30], pre_grasp_m: [0.32, -0.18, 0.40] },
+            point: GraspPoint {
+                grasp_m: [0.38, -0.18, 0.30],
+                pre_grasp_m: [0.32, -0.18, 0.40],
+            },
             squat_depth_m: 0.18,
             right_foot_share: 0.8,
             torso_pitch_rad: 0.45,
@@ -80,25 +89,58 @@ impl Default for PickOptions {
 }
 
 /// Runs the scenario; `progress` gets the fraction done.
-pub fn run(model: &Model, o: &PickOptions, run: &RunOptions, progress: &mut dyn FnMut(f64)) -> Result<ScenarioReport, WbcError> {
-    crate::error::check_finite("grasp point", &[o.point.grasp_m, o.point.pre_grasp_m].concat())?;
+pub fn run(
+    model: &Model,
+    o: &PickOptions,
+    run: &RunOptions,
+    progress: &mut dyn FnMut(f64),
+) -> Result<ScenarioReport, WbcError> {
+    crate::error::check_finite(
+        "grasp point",
+        &[o.point.grasp_m, o.point.pre_grasp_m].concat(),
+    )?;
     if o.point.grasp_m[2] < 0.0 || o.point.pre_grasp_m[2] < 0.0 {
-        return Err(WbcError::BadValue { what: "grasp height (m)".into(), value: o.point.grasp_m[2].min(o.point.pre_grasp_m[2]), reason: "points must be above the floor".into() });
+        return Err(WbcError::BadValue {
+            what: "grasp height (m)".into(),
+            value: o.point.grasp_m[2].min(o.point.pre_grasp_m[2]),
+            reason: "points must be above the floor".into(),
+        });
     }
     if !(0.5..=1.0).contains(&o.right_foot_share) {
-        return Err(WbcError::BadValue { what: "right_foot_share".into(), value: o.right_foot_share, reason: "must be in [0.5, 1]".into() });
+        return Err(WbcError::BadValue {
+            what: "right_foot_share".into(),
+            value: o.right_foot_share,
+            reason: "must be in [0.5, 1]".into(),
+        });
     }
     let mut st = Stage::new("squat-and-pick", model, run.clone())?;
     let hand = st.hand;
     let [t_sq, t_pre, t_gr, t_cl, t_up] = o.phases_s.map(|p| p * run.time_scale);
-    let bounds = [0.0, t_sq, t_sq + t_pre, t_sq + t_pre + t_gr, t_sq + t_pre + t_gr + t_cl, t_sq + t_pre + t_gr + t_cl + t_up];
+    let bounds = [
+        0.0,
+        t_sq,
+        t_sq + t_pre,
+        t_sq + t_pre + t_gr,
+        t_sq + t_pre + t_gr + t_cl,
+        t_sq + t_pre + t_gr + t_cl + t_up,
+    ];
     let total = bounds[5];
     let com0 = st.controller.robot().com();
     let grasp = Vector3::from(o.point.grasp_m);
     let pre = Vector3::from(o.point.pre_grasp_m);
     let lifted = grasp + Vector3::new(-0.1, 0.0, o.lift_m);
-    let right_y = st.controller.robot().frame_pose(st.feet[1].frame).translation.y;
-    let left_y = st.controller.robot().frame_pose(st.feet[0].frame).translation.y;
+    let right_y = st
+        .controller
+        .robot()
+        .frame_pose(st.feet[1].frame)
+        .translation
+        .y;
+    let left_y = st
+        .controller
+        .robot()
+        .frame_pose(st.feet[0].frame)
+        .translation
+        .y;
     let share = o.right_foot_share;
     let zmp_reach = Vector2::new(com0.x, share * right_y + (1.0 - share) * left_y);
     let com_low = Vector3::new(com0.x, zmp_reach.y, com0.z - o.squat_depth_m);
@@ -106,7 +148,14 @@ pub fn run(model: &Model, o: &PickOptions, run: &RunOptions, progress: &mut dyn 
     let gripper = model.joint("r_gripper")?;
     let posture0 = st.controller.posture.target.clone();
     let mut squat_posture = posture0.clone();
-    for (name, delta) in [("l_knee", 0.6), ("r_knee", 0.6), ("l_hip_pitch", -0.3), ("r_hip_pitch", -0.3), ("l_ankle_pitch", -0.3), ("r_ankle_pitch", -0.3)] {
+    for (name, delta) in [
+        ("l_knee", 0.6),
+        ("r_knee", 0.6),
+        ("l_hip_pitch", -0.3),
+        ("r_hip_pitch", -0.3),
+        ("l_ankle_pitch", -0.3),
+        ("r_ankle_pitch", -0.3),
+    ] {
         squat_posture[model.joint(name)?] += delta;
     }
     let down = UnitQuaternion::from_euler_angles(std::f64::consts::PI, 0.0, 0.0);
@@ -115,7 +164,7 @@ pub fn run(model: &Model, o: &PickOptions, run: &RunOptions, progress: &mut dyn 
     let mut start_hand: Option<Vector3<f64>> = None;
     let mut closest_to_grasp = f64::INFINITY;
     let n_ticks = (total / run.dt_s).ceil() as usize;
-    let labels = ["start", "squatted", "pre-grasp", "grasp", "closed", "standing"];
+    let labels = ["start", "squatted", "pre-grasp", "grasp", "closed"];
     let mut next_pose = 0;
     for k in 0..n_ticks {
         let t = k as f64 * run.dt_s;
@@ -130,13 +179,33 @@ pub fn run(model: &Model, o: &PickOptions, run: &RunOptions, progress: &mut dyn 
         let c = &mut st.controller;
         // CoM, posture, body orientation, weight split.
         let (com_t, share_now, yaw_now, pitch_now) = match phase_i {
-            0 => (com0 + (com_low - com0) * s, 0.5 + (share - 0.5) * s, yaw * s, o.torso_pitch_rad * s),
+            0 => (
+                com0 + (com_low - com0) * s,
+                0.5 + (share - 0.5) * s,
+                yaw * s,
+                o.torso_pitch_rad * s,
+            ),
             1..=3 => (com_low, share, yaw, o.torso_pitch_rad),
-            _ => (com_low + (Vector3::new(com0.x, com0.y, com0.z) - com_low) * s, share + (0.5 - share) * s, yaw * (1.0 - s), o.torso_pitch_rad * (1.0 - s)),
+            _ => (
+                com_low + (Vector3::new(com0.x, com0.y, com0.z) - com_low) * s,
+                share + (0.5 - share) * s,
+                yaw * (1.0 - s),
+                o.torso_pitch_rad * (1.0 - s),
+            ),
         };
         c.com.target_m = com_t;
-        c.posture.target = if phase_i == 0 { &posture0 + (&squat_posture - &posture0) * s } else if phase_i == 4 { &squat_posture + (&posture0 - &squat_posture) * s } else { squat_posture.clone() };
-        c.posture.target[gripper] = match phase_i { 0 => 0.0, 1 | 2 => 0.7 * if phase_i == 1 { s } else { 1.0 }, _ => 0.7 * (1.0 - if phase_i == 3 { s } else { 1.0 }) };
+        c.posture.target = if phase_i == 0 {
+            &posture0 + (&squat_posture - &posture0) * s
+        } else if phase_i == 4 {
+            &squat_posture + (&posture0 - &squat_posture) * s
+        } else {
+            squat_posture.clone()
+        };
+        c.posture.target[gripper] = match phase_i {
+            0 => 0.0,
+            1 | 2 => 0.7 * if phase_i == 1 { s } else { 1.0 },
+            _ => 0.7 * (1.0 - if phase_i == 3 { s } else { 1.0 }),
+        };
         c.set_body_orientation(yaw_now, pitch_now, 0.0);
         c.cop[0].target_fz_n = (1.0 - share_now) * weight;
         c.cop[1].target_fz_n = share_now * weight;
@@ -144,8 +213,18 @@ pub fn run(model: &Model, o: &PickOptions, run: &RunOptions, progress: &mut dyn 
         let holding = phase_i >= 3;
         let hand0 = *start_hand.get_or_insert(c.robot().frame_pose(hand).translation.vector);
         let (p, v, a) = match phase_i {
-            0 => blend(&hand0, &(hand0 - Vector3::new(0.0, 0.0, o.squat_depth_m)), tp, dur),
-            1 => blend(reach_from.get_or_insert(c.robot().frame_pose(hand).translation.vector), &pre, tp, dur),
+            0 => blend(
+                &hand0,
+                &(hand0 - Vector3::new(0.0, 0.0, o.squat_depth_m)),
+                tp,
+                dur,
+            ),
+            1 => blend(
+                reach_from.get_or_insert(c.robot().frame_pose(hand).translation.vector),
+                &pre,
+                tp,
+                dur,
+            ),
             2 => blend(&pre, &grasp, tp, dur),
             3 => (grasp, Vector3::zeros(), Vector3::zeros()),
             _ => blend(&grasp, &lifted, tp, dur),
@@ -168,9 +247,18 @@ pub fn run(model: &Model, o: &PickOptions, run: &RunOptions, progress: &mut dyn 
         if phase_i == 2 || phase_i == 3 {
             closest_to_grasp = closest_to_grasp.min((hand_now - grasp).norm());
         }
-        let load = ExternalWrench { frame: hand, wrench_world: Vector6::new(0.0, 0.0, -o.belt_mass_kg * GRAVITY_M_S2, 0.0, 0.0, 0.0) };
+        let load = ExternalWrench {
+            frame: hand,
+            wrench_world: Vector6::new(0.0, 0.0, -o.belt_mass_kg * GRAVITY_M_S2, 0.0, 0.0, 0.0),
+        };
         let step = StepInput {
-            phase: ["squat", "reach pre-grasp", "reach grasp", "close", "stand up"][phase_i],
+            phase: [
+                "squat",
+                "reach pre-grasp",
+                "reach grasp",
+                "close",
+                "stand up",
+            ][phase_i],
             expected: holding.then_some(load),
             actual: if holding { vec![load] } else { vec![] },
             hand_target_m: p,
@@ -185,14 +273,23 @@ pub fn run(model: &Model, o: &PickOptions, run: &RunOptions, progress: &mut dyn 
             progress(k as f64 / n_ticks as f64);
         }
     }
-    st.key_pose("end");
+    st.key_pose("standing");
     progress(1.0);
     let final_hand = st.sim.robot().frame_pose(hand).translation.vector;
     let notes = vec![
-        format!("closest approach to the grasp point: {:.1} mm", closest_to_grasp * 1000.0),
-        format!("belt lifted to z = {:.3} m (target {:.3} m)", final_hand.z, lifted.z),
+        format!(
+            "closest approach to the grasp point: {:.1} mm",
+            closest_to_grasp * 1000.0
+        ),
+        format!(
+            "belt lifted to z = {:.3} m (target {:.3} m)",
+            final_hand.z, lifted.z
+        ),
     ];
     let mut report = st.finish(None, "", notes);
-    report.summary.notes.push(format!("grasp point {:?}, pre-grasp {:?}", o.point.grasp_m, o.point.pre_grasp_m));
+    report.summary.notes.push(format!(
+        "grasp point {:?}, pre-grasp {:?}",
+        o.point.grasp_m, o.point.pre_grasp_m
+    ));
     Ok(report)
 }

@@ -7,7 +7,7 @@
 
 use super::stage::{Stage, StepInput};
 use super::{blend, min_jerk, RunOptions, ScenarioReport};
-use crate::admittance::{Admittance, AdmittanceGains, WristInput, Wrench};
+use crate::admittance::{Admittance, AdmittanceGains, Wrench, WristInput};
 use crate::balance::BalanceEvent;
 use crate::controller::ExternalWrench;
 use crate::model::Model;
@@ -81,7 +81,9 @@ fn tool_rotation(b: &Bobbin, theta: f64) -> UnitQuaternion<f64> {
     let z = b.inward_normal(theta);
     let y = -b.axis_world;
     let x = y.cross(&z);
-    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z])))
+    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(Matrix3::from_columns(
+        &[x, y, z],
+    )))
 }
 
 fn tool_pose(o: &ScrapeOptions, theta: f64) -> Isometry3<f64> {
@@ -91,23 +93,44 @@ fn tool_pose(o: &ScrapeOptions, theta: f64) -> Isometry3<f64> {
 }
 
 /// Runs the scenario; `progress` gets the fraction done.
-pub fn run(model: &Model, o: &ScrapeOptions, run: &RunOptions, progress: &mut dyn FnMut(f64)) -> Result<ScenarioReport, WbcError> {
+pub fn run(
+    model: &Model,
+    o: &ScrapeOptions,
+    run: &RunOptions,
+    progress: &mut dyn FnMut(f64),
+) -> Result<ScenarioReport, WbcError> {
     if !(o.force_n >= 0.0 && o.force_n <= 200.0) {
-        return Err(WbcError::BadValue { what: "scrape force (N)".into(), value: o.force_n, reason: "must be in [0, 200] N".into() });
+        return Err(WbcError::BadValue {
+            what: "scrape force (N)".into(),
+            value: o.force_n,
+            reason: "must be in [0, 200] N".into(),
+        });
     }
     let b = &o.bobbin;
     if !(b.belt_radius_m > b.inner_radius_m && b.belt_radius_m <= b.outer_radius_m) {
         return Err(WbcError::BadValue {
             what: "belt coil radius (m)".into(),
             value: b.belt_radius_m,
-            reason: format!("must lie between the hub {} and the sides {}", b.inner_radius_m, b.outer_radius_m),
+            reason: format!(
+                "must lie between the hub {} and the sides {}",
+                b.inner_radius_m, b.outer_radius_m
+            ),
         });
     }
     if o.lateral_m.abs() >= b.width_m / 2.0 {
-        return Err(WbcError::BadValue { what: "lateral contact position (m)".into(), value: o.lateral_m, reason: "must be between the bobbin sides".into() });
+        return Err(WbcError::BadValue {
+            what: "lateral contact position (m)".into(),
+            value: o.lateral_m,
+            reason: "must be between the bobbin sides".into(),
+        });
     }
     let s = run.time_scale;
-    let (ta, tr, ts, tl) = (o.approach_s * s, o.regulate_s * s, o.scrape_s * s, o.release_s * s);
+    let (ta, tr, ts, tl) = (
+        o.approach_s * s,
+        o.regulate_s * s,
+        o.scrape_s * s,
+        o.release_s * s,
+    );
     let total = ta + tr + ts + tl;
     let mut st = Stage::new(&format!("scrape-{:.0}N", o.force_n), model, run.clone())?;
     let hand = st.hand;
@@ -117,10 +140,20 @@ pub fn run(model: &Model, o: &ScrapeOptions, run: &RunOptions, progress: &mut dy
     // Balance check before applying the force: the smallest force the model allows along the arc.
     let allowed = (0..=10)
         .map(|k| o.theta_start_rad + (o.theta_end_rad - o.theta_start_rad) * k as f64 / 10.0)
-        .map(|th| st.monitor.max_force(&centre, &(-b.inward_normal(th)), &b.surface_point(th, o.lateral_m)))
+        .map(|th| {
+            st.monitor.max_force(
+                &centre,
+                &(-b.inward_normal(th)),
+                &b.surface_point(th, o.lateral_m),
+            )
+        })
         .fold(f64::INFINITY, f64::min);
     let force_target = if o.force_n > allowed {
-        st.events.push(BalanceEvent::ForceReduced { time_s: 0.0, requested_n: o.force_n, allowed_n: allowed });
+        st.events.push(BalanceEvent::ForceReduced {
+            time_s: 0.0,
+            requested_n: o.force_n,
+            allowed_n: allowed,
+        });
         allowed
     } else {
         o.force_n
@@ -138,8 +171,14 @@ pub fn run(model: &Model, o: &ScrapeOptions, run: &RunOptions, progress: &mut dy
     let mut retreat_from: Option<Isometry3<f64>> = None;
     let n_ticks = (total / run.dt_s).ceil() as usize;
     let mut next_pose = 0usize;
-    let pose_times = [0.0, ta, ta + tr, ta + tr + 0.5 * ts, ta + tr + ts, total - run.dt_s];
-    let pose_labels = ["start", "pre-contact", "contact", "mid-scrape", "end of scrape", "released"];
+    let pose_times = [0.0, ta, ta + tr, ta + tr + 0.5 * ts, ta + tr + ts];
+    let pose_labels = [
+        "start",
+        "pre-contact",
+        "force regulated",
+        "mid-scrape",
+        "end of scrape",
+    ];
     for k in 0..n_ticks {
         let t = k as f64 * run.dt_s;
         if next_pose < pose_times.len() && t >= pose_times[next_pose] {
@@ -152,18 +191,49 @@ pub fn run(model: &Model, o: &ScrapeOptions, run: &RunOptions, progress: &mut dy
             let t0 = stop_t.min(ta + tr + ts);
             let from = *retreat_from.get_or_insert_with(|| st.controller.hand.1.target);
             let away = from.rotation * Vector3::new(0.0, 0.0, -0.10);
-            let (p, v, a) = blend(&from.translation.vector, &(from.translation.vector + away), t - t0, tl.max(run.dt_s));
+            let (p, v, a) = blend(
+                &from.translation.vector,
+                &(from.translation.vector + away),
+                t - t0,
+                tl.max(run.dt_s),
+            );
             let ramp = 1.0 - min_jerk(t - t0, 0.3 * tl.max(run.dt_s)).0;
-            ("release", Isometry3::from_parts(Translation3::from(p), from.rotation), v, a, force_target * ramp, true)
+            (
+                "release",
+                Isometry3::from_parts(Translation3::from(p), from.rotation),
+                v,
+                a,
+                force_target * ramp,
+                true,
+            )
         } else if t < ta {
             let goal = tool_pose(o, o.theta_start_rad);
-            let (p, v, a) = blend(&start_pose.translation.vector, &goal.translation.vector, t, ta);
+            let (p, v, a) = blend(
+                &start_pose.translation.vector,
+                &goal.translation.vector,
+                t,
+                ta,
+            );
             let (sq, _, _) = min_jerk(t, ta);
             let rot = start_pose.rotation.slerp(&goal.rotation, sq);
-            ("approach", Isometry3::from_parts(Translation3::from(p), rot), v, a, 0.0, false)
+            (
+                "approach",
+                Isometry3::from_parts(Translation3::from(p), rot),
+                v,
+                a,
+                0.0,
+                false,
+            )
         } else if t < ta + tr {
             let ramp = min_jerk(t - ta, 0.3 * tr).0;
-            ("regulate", tool_pose(o, o.theta_start_rad), Vector3::zeros(), Vector3::zeros(), force_target * ramp, true)
+            (
+                "regulate",
+                tool_pose(o, o.theta_start_rad),
+                Vector3::zeros(),
+                Vector3::zeros(),
+                force_target * ramp,
+                true,
+            )
         } else {
             let (sq, dsq, ddsq) = min_jerk(t - ta - tr, ts);
             let th = o.theta_start_rad + (o.theta_end_rad - o.theta_start_rad) * sq;
@@ -173,25 +243,49 @@ pub fn run(model: &Model, o: &ScrapeOptions, run: &RunOptions, progress: &mut dy
             let rg = b.belt_radius_m + o.gap_m;
             let dp = Vector3::new(th.sin(), 0.0, th.cos()) * rg;
             let ddp = Vector3::new(th.cos(), 0.0, -th.sin()) * rg;
-            ("scrape", tool_pose(o, th), dp * dth, dp * ddth + ddp * dth * dth, force_target, true)
+            (
+                "scrape",
+                tool_pose(o, th),
+                dp * dth,
+                dp * ddth + ddp * dth * dth,
+                force_target,
+                true,
+            )
         };
         // Measured wrench from the belt contact model at the simulated tool.
         let robot = st.sim.robot();
         let tool = robot.frame_pose(hand);
         let tool_vel = robot.frame_velocity(hand);
-        let f_world = b.force_on_tool(&tool.translation.vector, &Vector3::new(tool_vel[0], tool_vel[1], tool_vel[2]));
+        let f_world = b.force_on_tool(
+            &tool.translation.vector,
+            &Vector3::new(tool_vel[0], tool_vel[1], tool_vel[2]),
+        );
         let r_tool = tool.rotation;
-        let measured = Wrench { force_tool_n: r_tool.inverse() * f_world, torque_tool_nm: Vector3::zeros() };
-        let desired = Wrench { force_tool_n: Vector3::new(0.0, 0.0, f_d), torque_tool_nm: Vector3::zeros() };
+        let measured = Wrench {
+            force_tool_n: r_tool.inverse() * f_world,
+            torque_tool_nm: Vector3::zeros(),
+        };
+        let desired = Wrench {
+            force_tool_n: Vector3::new(0.0, 0.0, f_d),
+            torque_tool_nm: Vector3::zeros(),
+        };
         let input = match o.wrist {
             WristSource::HostFromWrench => WristInput::MeasuredWrench(measured),
-            WristSource::Board => WristInput::BoardDisplacement { displacement: board.step(&measured, &desired, run.dt_s), wrench: Some(measured) },
-            WristSource::BoardDisplacementOnly => {
-                WristInput::BoardDisplacement { displacement: board.step(&measured, &desired, run.dt_s), wrench: None }
-            }
+            WristSource::Board => WristInput::BoardDisplacement {
+                displacement: board.step(&measured, &desired, run.dt_s),
+                wrench: Some(measured),
+            },
+            WristSource::BoardDisplacementOnly => WristInput::BoardDisplacement {
+                displacement: board.step(&measured, &desired, run.dt_s),
+                wrench: None,
+            },
         };
         let adm_active = contact || f_d > 0.0;
-        let disp = if adm_active { host.displacement_for(&input, &desired, run.dt_s) } else { Default::default() };
+        let disp = if adm_active {
+            host.displacement_for(&input, &desired, run.dt_s)
+        } else {
+            Default::default()
+        };
         // The controller's feedforward: the measured wrench, or the one implied by the board's
         // displacement (one tick late).
         let expected_force_world = match o.wrist {
@@ -211,8 +305,16 @@ pub fn run(model: &Model, o: &ScrapeOptions, run: &RunOptions, progress: &mut dy
             c.admittance.active = adm_active;
             c.admittance.displacement = disp;
         }
-        let hand_target = st.controller.admittance.shifted_target(&traj).translation.vector;
-        let ext = |f: Vector3<f64>| ExternalWrench { frame: hand, wrench_world: Vector6::new(f.x, f.y, f.z, 0.0, 0.0, 0.0) };
+        let hand_target = st
+            .controller
+            .admittance
+            .shifted_target(&traj)
+            .translation
+            .vector;
+        let ext = |f: Vector3<f64>| ExternalWrench {
+            frame: hand,
+            wrench_world: Vector6::new(f.x, f.y, f.z, 0.0, 0.0, 0.0),
+        };
         let step = StepInput {
             phase,
             expected: Some(ext(expected_force_world)),
@@ -233,14 +335,17 @@ pub fn run(model: &Model, o: &ScrapeOptions, run: &RunOptions, progress: &mut dy
             }
             if low_margin_ticks >= 10 {
                 stopped_at = Some(t);
-                st.events.push(BalanceEvent::Stopped { time_s: t, margin_m: st.last_margin() });
+                st.events.push(BalanceEvent::Stopped {
+                    time_s: t,
+                    margin_m: st.last_margin(),
+                });
             }
         }
         if k % 100 == 0 {
             progress(k as f64 / n_ticks as f64);
         }
     }
-    st.key_pose("end");
+    st.key_pose("released");
     progress(1.0);
     let notes = vec![format!(
         "wrist input: {}",

@@ -1,7 +1,9 @@
 //! What every scenario shares: the controller, the simulator, the balance monitor, the per-tick
 //! record, the fall check and the report.
 
-use crate::balance::{foot_state, total_cop, BalanceEvent, BalanceMonitor, BalancePolicy, FootState};
+use crate::balance::{
+    foot_state, total_cop, BalanceEvent, BalanceMonitor, BalancePolicy, FootState,
+};
 use crate::controller::{ControllerConfig, ExternalWrench, Foot, WholeBodyController};
 use crate::model::{FrameId, Model};
 use crate::qp::{ClarabelSolver, RecordedQp};
@@ -31,7 +33,13 @@ pub struct RunOptions {
 
 impl Default for RunOptions {
     fn default() -> Self {
-        Self { dt_s: 1e-3, record_qp_every: None, use_clarabel: false, policy: BalancePolicy::default(), time_scale: 1.0 }
+        Self {
+            dt_s: 1e-3,
+            record_qp_every: None,
+            use_clarabel: false,
+            policy: BalancePolicy::default(),
+            time_scale: 1.0,
+        }
     }
 }
 
@@ -173,21 +181,36 @@ pub(crate) struct StepInput {
 impl Stage {
     pub fn new(name: &str, model: &Model, options: RunOptions) -> Result<Self, WbcError> {
         if !(options.dt_s > 0.0 && options.dt_s <= 0.01) {
-            return Err(WbcError::BadValue { what: "dt_s".into(), value: options.dt_s, reason: "must be in (0, 0.01] s".into() });
+            return Err(WbcError::BadValue {
+                what: "dt_s".into(),
+                value: options.dt_s,
+                reason: "must be in (0, 0.01] s".into(),
+            });
         }
         if !(options.time_scale > 0.0 && options.time_scale.is_finite()) {
-            return Err(WbcError::BadValue { what: "time_scale".into(), value: options.time_scale, reason: "must be > 0".into() });
+            return Err(WbcError::BadValue {
+                what: "time_scale".into(),
+                value: options.time_scale,
+                reason: "must be > 0".into(),
+            });
         }
         let (q0, feet) = super::standing_start(model)?;
         let hand = model.frame("r_gripper_tcp")?;
-        let config = ControllerConfig { dt_s: options.dt_s, ..ControllerConfig::default() };
-        let mut controller = WholeBodyController::new(model.clone(), feet.clone(), hand, &q0, config)?;
+        let config = ControllerConfig {
+            dt_s: options.dt_s,
+            ..ControllerConfig::default()
+        };
+        let mut controller =
+            WholeBodyController::new(model.clone(), feet.clone(), hand, &q0, config)?;
         if options.use_clarabel {
             controller.set_solver(Box::new(ClarabelSolver::default()));
         }
         let frames: Vec<FrameId> = feet.iter().map(|f| f.frame).collect();
         let sim = Simulator::new(model.clone(), q0, &frames, options.dt_s)?;
-        let soles: Vec<_> = feet.iter().map(|f| (sim.robot().frame_pose(f.frame), f.sole)).collect();
+        let soles: Vec<_> = feet
+            .iter()
+            .map(|f| (sim.robot().frame_pose(f.frame), f.sole))
+            .collect();
         let monitor = BalanceMonitor::new(options.policy, &soles, sim.robot().mass_kg());
         Ok(Self {
             name: name.into(),
@@ -242,15 +265,24 @@ impl Stage {
             let reason = if st.fz_n < 0.0 {
                 Some(format!("{} foot lifts (f_z = {:.1} N)", f.name, st.fz_n))
             } else if st.fz_n > 1.0 && st.margin_m < -TIP_TOLERANCE_M {
-                Some(format!("{} foot tips: CoP {:.3} m outside the sole", f.name, -st.margin_m))
+                Some(format!(
+                    "{} foot tips: CoP {:.3} m outside the sole",
+                    f.name, -st.margin_m
+                ))
             } else if st.fz_n > 1.0 && st.friction_use > 1.0 {
-                Some(format!("{} foot slips (friction use {:.2})", f.name, st.friction_use))
+                Some(format!(
+                    "{} foot slips (friction use {:.2})",
+                    f.name, st.friction_use
+                ))
             } else {
                 None
             };
             if let Some(reason) = reason {
                 self.fell = true;
-                self.events.push(BalanceEvent::Fell { time_s: self.t_s, reason });
+                self.events.push(BalanceEvent::Fell {
+                    time_s: self.t_s,
+                    reason,
+                });
                 break;
             }
         }
@@ -271,7 +303,15 @@ impl Stage {
             hand_target_m: input.hand_target_m.into(),
             force_normal_n: input.force_normal_n,
             force_target_n: input.force_target_n,
-            base: [b.base_position_world_m.x, b.base_position_world_m.y, b.base_position_world_m.z, bq.w, bq.x, bq.y, bq.z],
+            base: [
+                b.base_position_world_m.x,
+                b.base_position_world_m.y,
+                b.base_position_world_m.z,
+                bq.w,
+                bq.x,
+                bq.y,
+                bq.z,
+            ],
             joints_rad: b.joints.iter().copied().collect(),
             tick_compute_s: out.timing.total_s(),
             tick_split_s: [out.timing.model_s, out.timing.build_s, out.timing.solve_s],
@@ -295,7 +335,15 @@ impl Stage {
         let origin = |f: usize| robot.frame_pose(FrameId(f)).translation.vector;
         // Frame index of each body's own link frame.
         let body_frame: Vec<usize> = (0..model.bodies.len())
-            .map(|b| model.frames.iter().position(|f| f.body == b && f.pose_body_frame == nalgebra::Isometry3::identity()).unwrap_or(0))
+            .map(|b| {
+                model
+                    .frames
+                    .iter()
+                    .position(|f| {
+                        f.body == b && f.pose_body_frame == nalgebra::Isometry3::identity()
+                    })
+                    .unwrap_or(0)
+            })
             .collect();
         for (i, b) in model.bodies.iter().enumerate() {
             if let Some(p) = b.parent {
@@ -304,40 +352,70 @@ impl Stage {
             }
         }
         for (fi, f) in model.frames.iter().enumerate() {
-            if f.pose_body_frame != nalgebra::Isometry3::identity() && (f.name.ends_with("_sole") || f.name.ends_with("_tcp") || f.name == "camera") {
+            if f.pose_body_frame != nalgebra::Isometry3::identity()
+                && (f.name.ends_with("_sole") || f.name.ends_with("_tcp") || f.name == "camera")
+            {
                 let (a, c) = (origin(body_frame[f.body]), origin(fi));
                 segments.push([a.into(), c.into()]);
             }
         }
-        self.key_poses.push(KeyPose { label: label.into(), t_s: self.t_s, segments });
+        self.key_poses.push(KeyPose {
+            label: label.into(),
+            t_s: self.t_s,
+            segments,
+        });
     }
 
     /// Sets the CoM reference from a ZMP target and the force on the robot at `point`.
-    pub fn regulate_com(&mut self, zmp_target: &Vector2<f64>, f_on_robot: &Vector3<f64>, point: &Vector3<f64>, z_m: f64) {
+    pub fn regulate_com(
+        &mut self,
+        zmp_target: &Vector2<f64>,
+        f_on_robot: &Vector3<f64>,
+        point: &Vector3<f64>,
+        z_m: f64,
+    ) {
         let c = self.monitor.com_reference(zmp_target, f_on_robot, point);
         self.controller.com.target_m = Vector3::new(c.x, c.y, z_m);
     }
 
     /// Finishes the report.
-    pub fn finish(self, force: Option<(f64, f64)>, scrape_phase: &str, notes: Vec<String>) -> ScenarioReport {
+    pub fn finish(
+        self,
+        force: Option<(f64, f64)>,
+        scrape_phase: &str,
+        notes: Vec<String>,
+    ) -> ScenarioReport {
         let model = self.sim.robot().model();
         let mut times: Vec<f64> = self.ticks.iter().map(|t| t.tick_compute_s).collect();
         times.sort_by(f64::total_cmp);
         let median = times.get(times.len() / 2).copied().unwrap_or(0.0);
         let worst = times.last().copied().unwrap_or(0.0);
-        let min_zmp = self.ticks.iter().map(|t| t.zmp_margin_m).fold(f64::INFINITY, f64::min);
+        let min_zmp = self
+            .ticks
+            .iter()
+            .map(|t| t.zmp_margin_m)
+            .fold(f64::INFINITY, f64::min);
         let min_foot = self
             .ticks
             .iter()
             .flat_map(|t| t.feet.iter().filter(|f| f.fz_n > 20.0).map(|f| f.margin_m))
             .fold(f64::INFINITY, f64::min);
-        let scraping: Vec<&TickRecord> = self.ticks.iter().filter(|t| t.phase == scrape_phase).collect();
+        let scraping: Vec<&TickRecord> = self
+            .ticks
+            .iter()
+            .filter(|t| t.phase == scrape_phase)
+            .collect();
         let (mean, rms) = if scraping.is_empty() || force.is_none() {
             (None, None)
         } else {
             let n = scraping.len() as f64;
             let mean = scraping.iter().map(|t| t.force_normal_n).sum::<f64>() / n;
-            let rms = (scraping.iter().map(|t| (t.force_normal_n - t.force_target_n).powi(2)).sum::<f64>() / n).sqrt();
+            let rms = (scraping
+                .iter()
+                .map(|t| (t.force_normal_n - t.force_target_n).powi(2))
+                .sum::<f64>()
+                / n)
+                .sqrt();
             (Some(mean), Some(rms))
         };
         let mut range_use: f64 = 0.0;
@@ -355,10 +433,14 @@ impl Stage {
             .iter()
             .map(|f| {
                 let pose = self.sim.robot().frame_pose(f.frame);
-                f.sole.corners().iter().map(|c| {
-                    let w = pose * nalgebra::Point3::from(*c);
-                    [w.x, w.y]
-                }).collect()
+                f.sole
+                    .corners()
+                    .iter()
+                    .map(|c| {
+                        let w = pose * nalgebra::Point3::from(*c);
+                        [w.x, w.y]
+                    })
+                    .collect()
             })
             .collect();
         ScenarioReport {

@@ -51,7 +51,9 @@ impl Bobbin {
     /// Point on the coil surface at elevation `theta_rad` above the horizontal, on the robot's side
     /// (towards world -x), at lateral offset `y_m` along the axis.
     pub fn surface_point(&self, theta_rad: f64, y_m: f64) -> Vector3<f64> {
-        self.centre_world_m + Vector3::new(-theta_rad.cos(), 0.0, theta_rad.sin()) * self.belt_radius_m + self.axis_world * y_m
+        self.centre_world_m
+            + Vector3::new(-theta_rad.cos(), 0.0, theta_rad.sin()) * self.belt_radius_m
+            + self.axis_world * y_m
     }
 
     /// Unit vector from a surface point towards the axis at elevation `theta_rad`.
@@ -61,7 +63,11 @@ impl Bobbin {
 
     /// Force of the belt on the tool at `tool_world_m` moving at `tool_vel_m_s` (world, N), zero
     /// when not touching.
-    pub fn force_on_tool(&self, tool_world_m: &Vector3<f64>, tool_vel_m_s: &Vector3<f64>) -> Vector3<f64> {
+    pub fn force_on_tool(
+        &self,
+        tool_world_m: &Vector3<f64>,
+        tool_vel_m_s: &Vector3<f64>,
+    ) -> Vector3<f64> {
         let d = tool_world_m - self.centre_world_m;
         let along = d.dot(&self.axis_world);
         let radial = d - self.axis_world * along;
@@ -73,9 +79,15 @@ impl Bobbin {
         let out = radial / r;
         let depth_rate = -tool_vel_m_s.dot(&out);
         let fn_n = (self.stiffness_n_m * depth + self.damping_n_s_m * depth_rate).max(0.0);
-        let vt = tool_vel_m_s - out * tool_vel_m_s.dot(&out) - self.axis_world * tool_vel_m_s.dot(&self.axis_world);
+        let vt = tool_vel_m_s
+            - out * tool_vel_m_s.dot(&out)
+            - self.axis_world * tool_vel_m_s.dot(&self.axis_world);
         let speed = vt.norm();
-        let friction = if speed > 1e-9 { -vt / speed * (self.interlayer_friction * fn_n * (speed / 0.005).tanh()) } else { Vector3::zeros() };
+        let friction = if speed > 1e-9 {
+            -vt / speed * (self.interlayer_friction * fn_n * (speed / 0.005).tanh())
+        } else {
+            Vector3::zeros()
+        };
         out * fn_n + friction
     }
 }
@@ -97,7 +109,13 @@ mod tests {
         let f = b.force_on_tool(&p, &(tangent_down * 0.1));
         assert!(f.dot(&tangent_down) < -0.29 * 20.0);
         // Outside the coil, or beyond the sides: nothing.
-        assert_eq!(b.force_on_tool(&b.surface_point(0.5, 0.0), &Vector3::zeros()), Vector3::zeros());
-        assert_eq!(b.force_on_tool(&(p + Vector3::y() * 0.3), &Vector3::zeros()), Vector3::zeros());
+        assert_eq!(
+            b.force_on_tool(&b.surface_point(0.5, 0.0), &Vector3::zeros()),
+            Vector3::zeros()
+        );
+        assert_eq!(
+            b.force_on_tool(&(p + Vector3::y() * 0.3), &Vector3::zeros()),
+            Vector3::zeros()
+        );
     }
 }

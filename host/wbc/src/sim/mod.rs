@@ -43,7 +43,12 @@ const BAUMGARTE_KD: f64 = 40.0;
 
 impl Simulator {
     /// Starts at (q0, 0) with the feet fixed where they are in q0.
-    pub fn new(model: Model, q0: Configuration, feet: &[FrameId], dt_s: f64) -> Result<Self, WbcError> {
+    pub fn new(
+        model: Model,
+        q0: Configuration,
+        feet: &[FrameId],
+        dt_s: f64,
+    ) -> Result<Self, WbcError> {
         let nv = model.nv();
         let mut robot = Robot::new(model);
         robot.update(&q0, &DVector::zeros(nv))?;
@@ -70,7 +75,11 @@ impl Simulator {
 
     /// One step under joint torques `tau_nm` (velocity order) and external wrenches; returns the foot
     /// wrenches `[force; moment about the sole origin]` (world axes) that held the feet.
-    pub fn step(&mut self, tau_nm: &DVector<f64>, external: &[ExternalWrench]) -> Result<Vec<Vector6<f64>>, WbcError> {
+    pub fn step(
+        &mut self,
+        tau_nm: &DVector<f64>,
+        external: &[ExternalWrench],
+    ) -> Result<Vec<Vector6<f64>>, WbcError> {
         let nv = self.robot.model().nv();
         crate::error::check_finite("joint torques", tau_nm.as_slice())?;
         self.robot.update(&self.q, &self.v)?;
@@ -109,12 +118,17 @@ impl Simulator {
             .clone()
             .lu()
             .solve(&self.rhs)
-            .ok_or_else(|| WbcError::QpFailed { solver: "simulator", reason: "contact KKT system is singular".into() })?;
+            .ok_or_else(|| WbcError::QpFailed {
+                solver: "simulator",
+                reason: "contact KKT system is singular".into(),
+            })?;
         let vdot = sol.rows(0, nv);
         self.v += vdot * self.dt_s;
         let v = self.v.clone();
         self.q.integrate(&v, self.dt_s);
-        Ok((0..self.feet.len()).map(|c| Vector6::from_column_slice(sol.rows(nv + 6 * c, 6).as_slice())).collect())
+        Ok((0..self.feet.len())
+            .map(|c| Vector6::from_column_slice(sol.rows(nv + 6 * c, 6).as_slice()))
+            .collect())
     }
 }
 

@@ -27,7 +27,10 @@ pub struct PdGains {
 impl PdGains {
     /// Critically damped gains of natural frequency `omega_rad_s`: K_p = w^2, K_d = 2 w.
     pub fn critical(omega_rad_s: f64) -> Self {
-        Self { stiffness: omega_rad_s * omega_rad_s, damping: 2.0 * omega_rad_s }
+        Self {
+            stiffness: omega_rad_s * omega_rad_s,
+            damping: 2.0 * omega_rad_s,
+        }
     }
 
     /// a* = a_ref + K_p e + K_d e-dot.
