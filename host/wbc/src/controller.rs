@@ -369,8 +369,8 @@ impl WholeBodyController {
     /// columns `cols` (only that block of H and g is touched).
     fn add_cost(&mut self, k: usize, weights: &[f64], cols: std::ops::Range<usize>) {
         let n = self.qp.n();
-        for i in 0..k {
-            let s = weights[i].max(0.0).sqrt();
+        for (i, w) in weights.iter().enumerate().take(k) {
+            let s = w.max(0.0).sqrt();
             if s == 0.0 {
                 for c in 0..n {
                     self.rows[(i, c)] = 0.0;

@@ -4,7 +4,7 @@
 //! trajectories, and a stick figure of the key poses.
 
 use crate::qp::write_recorded;
-use crate::scenarios::ScenarioReport;
+use crate::scenarios::{ScenarioReport, TickRecord};
 use crate::WbcError;
 use plotters::prelude::*;
 use std::io::Write;
@@ -109,6 +109,11 @@ fn thin(
 ) -> impl Iterator<Item = &crate::scenarios::TickRecord> {
     ticks.iter().step_by((ticks.len() / 2000).max(1))
 }
+
+/// One tick to one value.
+type TickValue = Box<dyn Fn(&TickRecord) -> f64>;
+/// One tick to an optional floor point (y, x) for the support-polygon plot.
+type TickPoint = Box<dyn Fn(&TickRecord) -> Option<(f64, f64)>>;
 
 type Series<'a> = (&'a str, &'a dyn Fn(&crate::scenarios::TickRecord) -> f64);
 
@@ -235,11 +240,7 @@ fn plot_support(dir: &Path, r: &ScenarioReport) -> Result<PathBuf, WbcError> {
             )))
             .map_err(|e| plot_err(&path, e))?;
     }
-    let traces: [(
-        &str,
-        RGBColor,
-        Box<dyn Fn(&crate::scenarios::TickRecord) -> Option<(f64, f64)>>,
-    ); 5] = [
+    let traces: [(&str, RGBColor, TickPoint); 5] = [
         (
             "CoM (ground projection)",
             BLUE,
@@ -280,7 +281,7 @@ fn plot_support(dir: &Path, r: &ScenarioReport) -> Result<PathBuf, WbcError> {
         let c = *c;
         chart
             .draw_series(LineSeries::new(
-                thin(&r.ticks).filter_map(|t| f(t)),
+                thin(&r.ticks).filter_map(f),
                 c.stroke_width(2),
             ))
             .map_err(|e| plot_err(&path, e))?
@@ -314,7 +315,7 @@ fn plot_joints(dir: &Path, r: &ScenarioReport) -> Result<PathBuf, WbcError> {
         .iter()
         .filter_map(|n| r.joint_names.iter().position(|j| j == n).map(|i| (i, *n)))
         .collect();
-    let fns: Vec<Box<dyn Fn(&crate::scenarios::TickRecord) -> f64>> = idx
+    let fns: Vec<TickValue> = idx
         .iter()
         .map(|&(i, _)| {
             Box::new(move |t: &crate::scenarios::TickRecord| t.joints_rad[i])

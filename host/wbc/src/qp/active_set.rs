@@ -170,7 +170,10 @@ impl ActiveSetSolver {
             let a = l.as_mut_slice();
             for c in 0..n {
                 let pivot = a[c * n + c];
-                if !(pivot > 1e-14 * (1.0 + h[(c, c)].abs())) {
+                // (written so that a NaN pivot fails too)
+                if pivot.partial_cmp(&(1e-14 * (1.0 + h[(c, c)].abs())))
+                    != Some(std::cmp::Ordering::Greater)
+                {
                     return Err(fail(format!(
                         "Hessian is not positive definite (pivot {pivot:e} at column {c})"
                     )));

@@ -189,7 +189,7 @@ pub fn run(
         let stop_t = stopped_at.unwrap_or(f64::INFINITY);
         let (phase, traj, vel, acc, f_d, contact) = if t >= stop_t || t >= ta + tr + ts {
             let t0 = stop_t.min(ta + tr + ts);
-            let from = *retreat_from.get_or_insert_with(|| st.controller.hand.1.target);
+            let from = *retreat_from.get_or_insert(st.controller.hand.1.target);
             let away = from.rotation * Vector3::new(0.0, 0.0, -0.10);
             let (p, v, a) = blend(
                 &from.translation.vector,

@@ -237,7 +237,7 @@ impl Stage {
         let v = self.sim.v.clone();
         let out = self.controller.tick(&q, &v, input.expected.as_ref())?;
         if let Some(every) = self.options.record_qp_every {
-            if self.tick % every.max(1) == 0 {
+            if self.tick.is_multiple_of(every.max(1)) {
                 let (p, x) = self.controller.last_qp();
                 self.qps.push(RecordedQp {
                     scenario: self.name.clone(),
