@@ -6,6 +6,7 @@
 use crate::qp::write_recorded;
 use crate::scenarios::{ScenarioReport, TickRecord};
 use crate::WbcError;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -110,6 +111,25 @@ fn thin(
     ticks.iter().step_by((ticks.len() / 2000).max(1))
 }
 
+type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Draws the legend at `pos` and writes the file.
+fn finish<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    root: &DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
+    pos: SeriesLabelPosition,
+    path: &Path,
+) -> Result<(), WbcError> {
+    chart
+        .configure_series_labels()
+        .position(pos)
+        .background_style(WHITE.mix(0.7))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| plot_err(path, e))?;
+    root.present().map_err(|e| plot_err(path, e))
+}
+
 /// One tick to one value.
 type TickValue = Box<dyn Fn(&TickRecord) -> f64>;
 /// One tick to an optional floor point (y, x) for the support-polygon plot.
@@ -174,13 +194,7 @@ fn plot_series(
             .label(*label)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| plot_err(&path, e))?;
-    root.present().map_err(|e| plot_err(&path, e))?;
+    finish(&mut chart, &root, SeriesLabelPosition::UpperRight, &path)?;
     Ok(out)
 }
 
@@ -288,14 +302,7 @@ fn plot_support(dir: &Path, r: &ScenarioReport) -> Result<PathBuf, WbcError> {
             .label(*label)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerLeft)
-        .background_style(WHITE.mix(0.6))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| plot_err(&path, e))?;
-    root.present().map_err(|e| plot_err(&path, e))?;
+    finish(&mut chart, &root, SeriesLabelPosition::LowerLeft, &path)?;
     Ok(out)
 }
 

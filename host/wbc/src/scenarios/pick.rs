@@ -129,18 +129,14 @@ pub fn run(
     let grasp = Vector3::from(o.point.grasp_m);
     let pre = Vector3::from(o.point.pre_grasp_m);
     let lifted = grasp + Vector3::new(-0.1, 0.0, o.lift_m);
-    let right_y = st
-        .controller
-        .robot()
-        .frame_pose(st.feet[1].frame)
-        .translation
-        .y;
-    let left_y = st
-        .controller
-        .robot()
-        .frame_pose(st.feet[0].frame)
-        .translation
-        .y;
+    let foot_y = |i: usize| {
+        st.controller
+            .robot()
+            .frame_pose(st.feet[i].frame)
+            .translation
+            .y
+    };
+    let (left_y, right_y) = (foot_y(0), foot_y(1));
     let share = o.right_foot_share;
     let zmp_reach = Vector2::new(com0.x, share * right_y + (1.0 - share) * left_y);
     let com_low = Vector3::new(com0.x, zmp_reach.y, com0.z - o.squat_depth_m);
