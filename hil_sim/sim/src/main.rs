@@ -48,12 +48,17 @@ fn run_boards(a: BoardsArgs) -> anyhow::Result<()> {
     use cell_sim::boards::runner::{run_realtime, SimBoard};
     let mut boards: Vec<Box<dyn SimBoard>> = Vec::new();
     if a.spirob {
-        let node = NodeId::new(a.spirob_node).map_err(|e| anyhow::anyhow!("--spirob-node {}: {e}", a.spirob_node))?;
+        let node = NodeId::new(a.spirob_node)
+            .map_err(|e| anyhow::anyhow!("--spirob-node {}: {e}", a.spirob_node))?;
         let params = cell_physics::spirob_station::StationParams {
             seed: a.seed,
             ..Default::default()
         };
-        boards.push(Box::new(cell_sim::boards::spirob::SpirobSimBoard::new(node, NodeId::HOST, params)?));
+        boards.push(Box::new(cell_sim::boards::spirob::SpirobSimBoard::new(
+            node,
+            NodeId::HOST,
+            params,
+        )?));
     }
     if boards.is_empty() {
         anyhow::bail!("no board chosen: give --spirob");
@@ -62,11 +67,18 @@ fn run_boards(a: BoardsArgs) -> anyhow::Result<()> {
     eprintln!(
         "software boards on {}: {}",
         bus.describe(),
-        boards.iter().map(|b| b.name()).collect::<Vec<_>>().join(", ")
+        boards
+            .iter()
+            .map(|b| b.name())
+            .collect::<Vec<_>>()
+            .join(", ")
     );
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let stats = run_realtime(&mut boards, bus.as_mut(), &stop, !a.quiet)?;
-    eprintln!("stopped after {} ms ({} late ticks)", stats.ticks, stats.late_ticks);
+    eprintln!(
+        "stopped after {} ms ({} late ticks)",
+        stats.ticks, stats.late_ticks
+    );
     Ok(())
 }
 

@@ -10,8 +10,8 @@ use crate::supervisor::{BoardEvent, Registry};
 use anyhow::{anyhow, bail, Context};
 use cell_protocol::id::{Destination, NodeId};
 use cell_protocol::msg::{
-    BoardKind, BoardState, CommandAck, EmergencyStop, EstopReason, Heartbeat, Message, ParamGet, ParamSet,
-    ParamValue, Rejection, TimeSync,
+    BoardKind, BoardState, CommandAck, EmergencyStop, EstopReason, Heartbeat, Message, ParamGet,
+    ParamSet, ParamValue, Rejection, TimeSync,
 };
 use cell_protocol::node::{Received, Receiver, Sender, DEFAULT_TRANSFER_TIMEOUT_US};
 use cell_protocol::transfer::Mtu;
@@ -62,7 +62,8 @@ pub struct Link {
 impl Link {
     /// Opens `url` (see `cell_transport::open`) as host node 1.
     pub fn open(url: &str) -> anyhow::Result<Link> {
-        let bus = cell_transport::open(url).with_context(|| format!("cannot open the bus {url}"))?;
+        let bus =
+            cell_transport::open(url).with_context(|| format!("cannot open the bus {url}"))?;
         Link::with_bus(bus, NodeId::HOST, url)
     }
 
@@ -151,13 +152,21 @@ impl Link {
     }
 
     /// Waits for an item that `want` accepts, keeping everything else for `next`; fails after `timeout`.
-    fn wait_for<T>(&mut self, timeout: Duration, what: &str, mut want: impl FnMut(&Incoming) -> Option<T>) -> anyhow::Result<T> {
+    fn wait_for<T>(
+        &mut self,
+        timeout: Duration,
+        what: &str,
+        mut want: impl FnMut(&Incoming) -> Option<T>,
+    ) -> anyhow::Result<T> {
         let deadline = Instant::now() + timeout;
         let mut kept = Vec::new();
         let result = loop {
             let left = deadline.saturating_duration_since(Instant::now());
             if left.is_zero() {
-                break Err(anyhow!("timed out after {:.0} ms waiting for {what}", timeout.as_secs_f64() * 1e3));
+                break Err(anyhow!(
+                    "timed out after {:.0} ms waiting for {what}",
+                    timeout.as_secs_f64() * 1e3
+                ));
             }
             self.check_io()?;
             match self.rx.recv_timeout(left) {
@@ -166,7 +175,9 @@ impl Link {
                     None => kept.push(item),
                 },
                 Err(RecvTimeoutError::Timeout) => continue,
-                Err(RecvTimeoutError::Disconnected) => break Err(anyhow!("the bus link is closed")),
+                Err(RecvTimeoutError::Disconnected) => {
+                    break Err(anyhow!("the bus link is closed"))
+                }
             }
         };
         self.backlog.extend(kept);
@@ -174,20 +185,30 @@ impl Link {
     }
 
     /// Sends a command to `node` and waits for its acknowledgement.
-    pub fn command(&mut self, node: NodeId, message: Message) -> anyhow::Result<Result<(), Rejection>> {
+    pub fn command(
+        &mut self,
+        node: NodeId,
+        message: Message,
+    ) -> anyhow::Result<Result<(), Rejection>> {
         let kind = message.kind();
         let tid = self.send(message, Destination::Node(node))?;
-        self.wait_for(ACK_TIMEOUT, &format!("node {node} to acknowledge {}", kind.name()), |i| match i {
-            Incoming::Message(r, _) => match r.message {
-                Message::CommandAck(CommandAck { kind: k, transfer_id, result })
-                    if r.id.source == node && k == kind as u16 && transfer_id == tid =>
-                {
-                    Some(result)
-                }
+        self.wait_for(
+            ACK_TIMEOUT,
+            &format!("node {node} to acknowledge {}", kind.name()),
+            |i| match i {
+                Incoming::Message(r, _) => match r.message {
+                    Message::CommandAck(CommandAck {
+                        kind: k,
+                        transfer_id,
+                        result,
+                    }) if r.id.source == node && k == kind as u16 && transfer_id == tid => {
+                        Some(result)
+                    }
+                    _ => None,
+                },
                 _ => None,
             },
-            _ => None,
-        })
+        )
     }
 
     /// Sends a command and turns a rejection into an error that names it.
@@ -200,7 +221,12 @@ impl Link {
     }
 
     /// Reads a parameter by name (checked against the board's table).
-    pub fn param_get(&mut self, node: NodeId, kind: BoardKind, name: &str) -> anyhow::Result<ParamValue> {
+    pub fn param_get(
+        &mut self,
+        node: NodeId,
+        kind: BoardKind,
+        name: &str,
+    ) -> anyhow::Result<ParamValue> {
         let spec = cell_protocol::params::find_by_name(kind, name)
             .ok_or_else(|| anyhow!("{kind:?} has no parameter {name:?}"))?;
         let id = spec.id;
@@ -209,38 +235,62 @@ impl Link {
     }
 
     /// Writes a parameter by name; the value is range-checked here first, and the board checks again.
-    pub fn param_set(&mut self, node: NodeId, kind: BoardKind, name: &str, value: ParamValue) -> anyhow::Result<ParamValue> {
+    pub fn param_set(
+        &mut self,
+        node: NodeId,
+        kind: BoardKind,
+        name: &str,
+        value: ParamValue,
+    ) -> anyhow::Result<ParamValue> {
         let spec = cell_protocol::params::find_by_name(kind, name)
             .ok_or_else(|| anyhow!("{kind:?} has no parameter {name:?}"))?;
         spec.check(value).map_err(|e| {
             let range = match spec.range {
-                cell_protocol::params::ParamRange::F32 { min, max } => format!("{min}..={max} {}", spec.unit),
-                cell_protocol::params::ParamRange::U32 { min, max } => format!("{min}..={max} {}", spec.unit),
+                cell_protocol::params::ParamRange::F32 { min, max } => {
+                    format!("{min}..={max} {}", spec.unit)
+                }
+                cell_protocol::params::ParamRange::U32 { min, max } => {
+                    format!("{min}..={max} {}", spec.unit)
+                }
                 cell_protocol::params::ParamRange::Bool => "a bool".into(),
             };
             anyhow!("{name} = {value:?} refused ({e:?}): it takes {range}")
         })?;
         let id = spec.id;
-        self.send(Message::ParamSet(ParamSet { id, value }), Destination::Node(node))?;
+        self.send(
+            Message::ParamSet(ParamSet { id, value }),
+            Destination::Node(node),
+        )?;
         self.param_reply(node, id, name)
     }
 
     fn param_reply(&mut self, node: NodeId, id: u16, name: &str) -> anyhow::Result<ParamValue> {
-        let result = self.wait_for(ACK_TIMEOUT, &format!("node {node} to answer for {name}"), |i| match i {
-            Incoming::Message(r, _) => match r.message {
-                Message::ParamReply(p) if r.id.source == node && p.id == id => Some(p.result),
+        let result = self.wait_for(
+            ACK_TIMEOUT,
+            &format!("node {node} to answer for {name}"),
+            |i| match i {
+                Incoming::Message(r, _) => match r.message {
+                    Message::ParamReply(p) if r.id.source == node && p.id == id => Some(p.result),
+                    _ => None,
+                },
                 _ => None,
             },
-            _ => None,
-        })?;
+        )?;
         result.map_err(|e| anyhow!("node {node} refused parameter {name}: {e:?}"))
     }
 
     /// Waits until a board of `kind` has sent a heartbeat (returns its node id and heartbeat).
-    pub fn wait_for_board(&mut self, kind: BoardKind, node: Option<NodeId>, timeout: Duration) -> anyhow::Result<(NodeId, Heartbeat)> {
+    pub fn wait_for_board(
+        &mut self,
+        kind: BoardKind,
+        node: Option<NodeId>,
+        timeout: Duration,
+    ) -> anyhow::Result<(NodeId, Heartbeat)> {
         let found = |reg: &Registry| {
             reg.boards()
-                .find(|b| b.heartbeat.board == kind && node.is_none_or(|n| n == b.node) && b.accepted())
+                .find(|b| {
+                    b.heartbeat.board == kind && node.is_none_or(|n| n == b.node) && b.accepted()
+                })
                 .map(|b| (b.node, b.heartbeat))
         };
         if let Some(f) = found(&self.registry()) {
@@ -248,7 +298,9 @@ impl Link {
         }
         let deadline = Instant::now() + timeout;
         while Instant::now() < deadline {
-            if let Some(Incoming::Board(BoardEvent::Refused { node, theirs, .. })) = self.next(Duration::from_millis(20))? {
+            if let Some(Incoming::Board(BoardEvent::Refused { node, theirs, .. })) =
+                self.next(Duration::from_millis(20))?
+            {
                 bail!(
                     "node {node} speaks protocol version {theirs}, this host speaks {}: refused",
                     cell_protocol::PROTOCOL_VERSION
@@ -258,7 +310,10 @@ impl Link {
                 return Ok(f);
             }
         }
-        let what = node.map_or_else(|| format!("{kind:?} board"), |n| format!("{kind:?} board at node {n}"));
+        let what = node.map_or_else(
+            || format!("{kind:?} board"),
+            |n| format!("{kind:?} board at node {n}"),
+        );
         bail!(
             "no {what} on {} within {:.1} s (is the board powered, or `cell-sim boards` running?)",
             self.url,
@@ -308,9 +363,15 @@ fn io_loop(
     let mut receiver: Receiver<32> = Receiver::new(None, DEFAULT_TRANSFER_TIMEOUT_US);
     let mut next_keepalive = Instant::now();
     let mut next_heartbeat = Instant::now();
-    let send = |bus: &mut Box<dyn Bus>, sender: &mut Sender, m: &Message, d: Destination| -> anyhow::Result<u8> {
+    let send = |bus: &mut Box<dyn Bus>,
+                sender: &mut Sender,
+                m: &Message,
+                d: Destination|
+     -> anyhow::Result<u8> {
         let mut buf = [0u8; cell_protocol::msg::MAX_PAYLOAD_LEN];
-        let frames = sender.send(m, d, &mut buf).map_err(|e| anyhow!("cannot encode {:?}: {e:?}", m.kind()))?;
+        let frames = sender
+            .send(m, d, &mut buf)
+            .map_err(|e| anyhow!("cannot encode {:?}: {e:?}", m.kind()))?;
         let mut tid = 0;
         for f in frames {
             tid = f.data().last().map_or(0, |t| t & 0x1F);
@@ -323,7 +384,12 @@ fn io_loop(
         if now >= next_keepalive {
             next_keepalive = now + KEEPALIVE_PERIOD;
             let t_us = started.elapsed().as_micros() as u32;
-            send(&mut bus, &mut sender, &Message::TimeSync(TimeSync { host_time_us: t_us }), Destination::Broadcast)?;
+            send(
+                &mut bus,
+                &mut sender,
+                &Message::TimeSync(TimeSync { host_time_us: t_us }),
+                Destination::Broadcast,
+            )?;
         }
         if now >= next_heartbeat {
             next_heartbeat = now + HEARTBEAT_PERIOD;
@@ -340,8 +406,16 @@ fn io_loop(
                 },
                 errors: Default::default(),
             };
-            send(&mut bus, &mut sender, &Message::Heartbeat(hb), Destination::Broadcast)?;
-            let events = registry.lock().map(|mut r| r.check_silence(started.elapsed().as_secs_f64())).unwrap_or_default();
+            send(
+                &mut bus,
+                &mut sender,
+                &Message::Heartbeat(hb),
+                Destination::Broadcast,
+            )?;
+            let events = registry
+                .lock()
+                .map(|mut r| r.check_silence(started.elapsed().as_secs_f64()))
+                .unwrap_or_default();
             for e in events {
                 let _ = incoming.send(Incoming::Board(e));
             }
@@ -354,11 +428,16 @@ fn io_loop(
         }
         // Silence is checked often: a board must be declared silent within 50 ms.
         let t = started.elapsed().as_secs_f64();
-        let silent = registry.lock().map(|mut r| r.check_silence(t)).unwrap_or_default();
+        let silent = registry
+            .lock()
+            .map(|mut r| r.check_silence(t))
+            .unwrap_or_default();
         for e in silent {
             let _ = incoming.send(Incoming::Board(e));
         }
-        let Some(tf) = bus.recv(Duration::from_millis(1))? else { continue };
+        let Some(tf) = bus.recv(Duration::from_millis(1))? else {
+            continue;
+        };
         let t = started.elapsed().as_secs_f64();
         let now_us = (t * 1e6) as u64;
         // Any frame from a node proves it alive.
@@ -372,16 +451,25 @@ fn io_loop(
         match receiver.accept(&tf.frame, now_us) {
             Ok(Some(r)) => {
                 if let Message::Heartbeat(hb) = r.message {
-                    let events = registry.lock().map(|mut reg| reg.heartbeat(r.id.source, hb, t)).unwrap_or_default();
+                    let events = registry
+                        .lock()
+                        .map(|mut reg| reg.heartbeat(r.id.source, hb, t))
+                        .unwrap_or_default();
                     for e in events {
                         let _ = incoming.send(Incoming::Board(e));
                     }
                 }
                 if let Message::FaultReport(f) = r.message {
-                    let _ = incoming.send(Incoming::Board(BoardEvent::Fault { node: r.id.source, report: f }));
+                    let _ = incoming.send(Incoming::Board(BoardEvent::Fault {
+                        node: r.id.source,
+                        report: f,
+                    }));
                 }
                 // Messages from a refused board are not handed on.
-                let refused = registry.lock().map(|reg| reg.is_refused(r.id.source)).unwrap_or(false);
+                let refused = registry
+                    .lock()
+                    .map(|reg| reg.is_refused(r.id.source))
+                    .unwrap_or(false);
                 if !refused && incoming.send(Incoming::Message(r, t)).is_err() {
                     return Ok(());
                 }

@@ -26,15 +26,36 @@ pub fn plot_grasp(outcome: &GraspOutcome, path: &Path) -> anyhow::Result<()> {
     let i_max = pts
         .iter()
         .flat_map(|p| p.current_a.iter().map(|c| f64::from(*c)))
-        .chain([f64::from(outcome.grasp_current_a), f64::from(outcome.contact_threshold_a)])
+        .chain([
+            f64::from(outcome.grasp_current_a),
+            f64::from(outcome.contact_threshold_a),
+        ])
         .fold(0.1f64, f64::max)
         * 1.15;
-    let i_min = pts.iter().flat_map(|p| p.current_a.iter().map(|c| f64::from(*c))).fold(0.0f64, f64::min) * 1.15;
+    let i_min = pts
+        .iter()
+        .flat_map(|p| p.current_a.iter().map(|c| f64::from(*c)))
+        .fold(0.0f64, f64::min)
+        * 1.15;
     let root = SVGBackend::new(path, (1000, 520)).into_drawing_area();
     root.fill(&WHITE)?;
     let title = match outcome.object_diameter_mm {
-        Some(d) => format!("SpiRob {}: {d:.1} mm object", if outcome.feather { "feather touch" } else { "grasp" }),
-        None => format!("SpiRob {}", if outcome.feather { "feather touch" } else { "grasp" }),
+        Some(d) => format!(
+            "SpiRob {}: {d:.1} mm object",
+            if outcome.feather {
+                "feather touch"
+            } else {
+                "grasp"
+            }
+        ),
+        None => format!(
+            "SpiRob {}",
+            if outcome.feather {
+                "feather touch"
+            } else {
+                "grasp"
+            }
+        ),
     };
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 22))
@@ -52,7 +73,10 @@ pub fn plot_grasp(outcome: &GraspOutcome, path: &Path) -> anyhow::Result<()> {
     for (k, s) in outcome.stages.iter().enumerate() {
         let end = outcome.stages.get(k + 1).map_or(t_end, |n| n.start_s);
         let c = stage_colour(s.state);
-        chart.draw_series(std::iter::once(Rectangle::new([(s.start_s, i_min.min(-0.05)), (end, i_max)], c.filled())))?;
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(s.start_s, i_min.min(-0.05)), (end, i_max)],
+            c.filled(),
+        )))?;
         chart.draw_series(std::iter::once(Text::new(
             format!("{:?}", s.state),
             (s.start_s + 0.01 * t_end, i_max * 0.95),
@@ -66,20 +90,38 @@ pub fn plot_grasp(outcome: &GraspOutcome, path: &Path) -> anyhow::Result<()> {
         (f64::from(outcome.grasp_current_a), "grasp threshold"),
     ] {
         chart
-            .draw_series(DashedLineSeries::new([(0.0, v), (t_end, v)], 8, 5, BLACK.stroke_width(1)))?
+            .draw_series(DashedLineSeries::new(
+                [(0.0, v), (t_end, v)],
+                8,
+                5,
+                BLACK.stroke_width(1),
+            ))?
             .label(format!("{label} ({v:.3} A)"))
             .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK));
     }
-    let series = [("left motor", 0usize, RGBColor(31, 119, 180)), ("right motor", 1, RGBColor(214, 39, 40))];
+    let series = [
+        ("left motor", 0usize, RGBColor(31, 119, 180)),
+        ("right motor", 1, RGBColor(214, 39, 40)),
+    ];
     for (name, k, colour) in series {
         chart
-            .draw_series(LineSeries::new(pts.iter().map(|p| (p.t_s, f64::from(p.current_a[k]))), colour.stroke_width(2)))?
+            .draw_series(LineSeries::new(
+                pts.iter().map(|p| (p.t_s, f64::from(p.current_a[k]))),
+                colour.stroke_width(2),
+            ))?
             .label(name)
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
     }
     if let Some(t) = outcome.contact_s {
-        chart.draw_series(std::iter::once(Text::new("contact", (t, i_max * 0.85), ("sans-serif", 13))))?;
-        chart.draw_series(LineSeries::new([(t, i_min.min(-0.05)), (t, i_max * 0.83)], RGBColor(90, 90, 90)))?;
+        chart.draw_series(std::iter::once(Text::new(
+            "contact",
+            (t, i_max * 0.85),
+            ("sans-serif", 13),
+        )))?;
+        chart.draw_series(LineSeries::new(
+            [(t, i_min.min(-0.05)), (t, i_max * 0.83)],
+            RGBColor(90, 90, 90),
+        ))?;
     }
     chart
         .configure_series_labels()
@@ -87,7 +129,8 @@ pub fn plot_grasp(outcome: &GraspOutcome, path: &Path) -> anyhow::Result<()> {
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .draw()?;
-    root.present().with_context(|| format!("cannot write {}", path.display()))?;
+    root.present()
+        .with_context(|| format!("cannot write {}", path.display()))?;
     Ok(())
 }
 
@@ -95,13 +138,22 @@ pub fn plot_grasp(outcome: &GraspOutcome, path: &Path) -> anyhow::Result<()> {
 pub fn write_grasp_report(outcome: &GraspOutcome, dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let json = dir.join("grasp.json");
-    std::fs::write(&json, serde_json::to_string_pretty(outcome)?).with_context(|| format!("cannot write {}", json.display()))?;
+    std::fs::write(&json, serde_json::to_string_pretty(outcome)?)
+        .with_context(|| format!("cannot write {}", json.display()))?;
     let csv = dir.join("telemetry.csv");
-    let mut text = String::from("t_s,state,contact,left_current_a,right_current_a,left_cable_m,right_cable_m\n");
+    let mut text = String::from(
+        "t_s,state,contact,left_current_a,right_current_a,left_cable_m,right_cable_m\n",
+    );
     for p in &outcome.points {
         text.push_str(&format!(
             "{:.4},{:?},{},{:.4},{:.4},{:.5},{:.5}\n",
-            p.t_s, p.state, p.contact as u8, p.current_a[0], p.current_a[1], p.cable_m[0], p.cable_m[1]
+            p.t_s,
+            p.state,
+            p.contact as u8,
+            p.current_a[0],
+            p.current_a[1],
+            p.cable_m[0],
+            p.cable_m[1]
         ));
     }
     std::fs::write(&csv, text).with_context(|| format!("cannot write {}", csv.display()))?;

@@ -160,7 +160,10 @@ impl Registry {
                 };
                 self.unknown.remove(&node.get());
                 events.push(if info.accepted() {
-                    BoardEvent::Appeared { node, heartbeat: hb }
+                    BoardEvent::Appeared {
+                        node,
+                        heartbeat: hb,
+                    }
                 } else {
                     BoardEvent::Refused {
                         node,
@@ -181,7 +184,10 @@ impl Registry {
             let quiet = t_s - b.last_seen_s;
             if !b.silent && quiet > SILENCE_S {
                 b.silent = true;
-                events.push(BoardEvent::Silent { node: b.node, for_s: quiet });
+                events.push(BoardEvent::Silent {
+                    node: b.node,
+                    for_s: quiet,
+                });
             }
         }
         events
@@ -200,7 +206,11 @@ mod tests {
             state: BoardState::Idle,
             uptime_ms: 0,
             protocol_version: version,
-            firmware: FirmwareVersion { major: 0, minor: 1, patch: 0 },
+            firmware: FirmwareVersion {
+                major: 0,
+                minor: 1,
+                patch: 0,
+            },
             errors: Default::default(),
         }
     }
@@ -209,13 +219,19 @@ mod tests {
     fn appears_goes_silent_within_50_ms_and_comes_back() {
         let mut r = Registry::default();
         let n = NodeId::new(10).unwrap();
-        assert!(matches!(r.heartbeat(n, hb(cell_protocol::PROTOCOL_VERSION), 0.0)[..], [BoardEvent::Appeared { .. }]));
+        assert!(matches!(
+            r.heartbeat(n, hb(cell_protocol::PROTOCOL_VERSION), 0.0)[..],
+            [BoardEvent::Appeared { .. }]
+        ));
         r.seen(n, 0.010);
         assert!(r.check_silence(0.055).is_empty());
         let e = r.check_silence(0.061);
         assert!(matches!(e[..], [BoardEvent::Silent { .. }]), "{e:?}");
         assert!(r.check_silence(0.2).is_empty(), "once");
-        assert!(matches!(r.heartbeat(n, hb(cell_protocol::PROTOCOL_VERSION), 0.3)[..], [BoardEvent::Back { .. }]));
+        assert!(matches!(
+            r.heartbeat(n, hb(cell_protocol::PROTOCOL_VERSION), 0.3)[..],
+            [BoardEvent::Back { .. }]
+        ));
     }
 
     #[test]

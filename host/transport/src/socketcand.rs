@@ -333,6 +333,8 @@ impl SocketcandBus {
     }
 
     fn write(&mut self, s: &str) -> Result<(), BusError> {
+        // Reads may have left the socket non-blocking; writes block (the server drains quickly).
+        let _ = self.stream.set_nonblocking(false);
         self.stream
             .write_all(s.as_bytes())
             .map_err(|source| BusError::Io {
@@ -367,9 +369,10 @@ impl SocketcandBus {
         }
     }
 
-    /// The next parsed element within `timeout`.
+    /// The next parsed element within `timeout` (a zero timeout still reads what has arrived).
     fn next_element(&mut self, timeout: Duration) -> Result<Option<Element>, BusError> {
         let deadline = Instant::now() + timeout;
+        let mut first = true;
         loop {
             if let Some(tok) = self.tokens.next_element() {
                 let text = tok.map_err(|e| self.protocol(e.to_string()))?;
@@ -378,15 +381,20 @@ impl SocketcandBus {
                     .map_err(|e| self.protocol(format!("{e} in < {text} >")));
             }
             let left = deadline.saturating_duration_since(Instant::now());
-            if left.is_zero() {
+            if left.is_zero() && !first {
                 return Ok(None);
             }
-            self.stream
-                .set_read_timeout(Some(left.max(Duration::from_micros(100))))
-                .map_err(|source| BusError::Io {
-                    what: self.name.clone(),
-                    source,
-                })?;
+            first = false;
+            let io = |e| BusError::Io {
+                what: self.name.clone(),
+                source: e,
+            };
+            if left.is_zero() {
+                self.stream.set_nonblocking(true).map_err(io)?;
+            } else {
+                self.stream.set_nonblocking(false).map_err(io)?;
+                self.stream.set_read_timeout(Some(left)).map_err(io)?;
+            }
             let mut buf = [0u8; 4096];
             match self.stream.read(&mut buf) {
                 Ok(0) => return Err(BusError::Closed(self.name.clone())),
@@ -397,7 +405,9 @@ impl SocketcandBus {
                         std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
                     ) =>
                 {
-                    return Ok(None)
+                    if left.is_zero() {
+                        return Ok(None);
+                    }
                 }
                 Err(source) => {
                     return Err(BusError::Io {

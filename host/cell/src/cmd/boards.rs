@@ -33,7 +33,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     let reg = link.registry();
     let now = link.elapsed_s();
-    let boards: Vec<_> = reg.boards().filter(|b| b.heartbeat.board != cell_protocol::msg::BoardKind::Host || b.node != link.host()).collect();
+    let boards: Vec<_> = reg
+        .boards()
+        .filter(|b| {
+            b.heartbeat.board != cell_protocol::msg::BoardKind::Host || b.node != link.host()
+        })
+        .collect();
     if a.json {
         let rows: Vec<_> = boards
             .iter()
@@ -61,20 +66,42 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     println!(
         "{:>4}  {:<17} {:<14} {:>8} {:>8} {:>9}  {:<28} {:>10}",
-        "node", "kind", "state", "protocol", "firmware", "uptime s", "errors (tec rec boff xfer dec flt)", "last seen"
+        "node",
+        "kind",
+        "state",
+        "protocol",
+        "firmware",
+        "uptime s",
+        "errors (tec rec boff xfer dec flt)",
+        "last seen"
     );
     for b in boards {
         let e = b.heartbeat.errors;
-        let proto = if b.accepted() { format!("{}", b.heartbeat.protocol_version) } else { format!("{} REFUSED", b.heartbeat.protocol_version) };
+        let proto = if b.accepted() {
+            format!("{}", b.heartbeat.protocol_version)
+        } else {
+            format!("{} REFUSED", b.heartbeat.protocol_version)
+        };
         println!(
             "{:>4}  {:<17} {:<14} {:>8} {:>8} {:>9.1}  {:<28} {:>7.0} ms{}",
             b.node,
             format!("{:?}", b.heartbeat.board),
             format!("{:?}", b.heartbeat.state),
             proto,
-            format!("{}.{}.{}", b.heartbeat.firmware.major, b.heartbeat.firmware.minor, b.heartbeat.firmware.patch),
+            format!(
+                "{}.{}.{}",
+                b.heartbeat.firmware.major, b.heartbeat.firmware.minor, b.heartbeat.firmware.patch
+            ),
             f64::from(b.heartbeat.uptime_ms) * 1e-3,
-            format!("{} {} {} {} {} {}", e.can_tx_errors, e.can_rx_errors, e.bus_off, e.transfer_errors, e.decode_errors, e.faults),
+            format!(
+                "{} {} {} {} {} {}",
+                e.can_tx_errors,
+                e.can_rx_errors,
+                e.bus_off,
+                e.transfer_errors,
+                e.decode_errors,
+                e.faults
+            ),
             (now - b.last_seen_s) * 1e3,
             if b.silent { "  SILENT" } else { "" }
         );

@@ -46,7 +46,9 @@ fn cell_sim_path(given: Option<PathBuf>) -> anyhow::Result<PathBuf> {
 }
 
 fn free_port() -> anyhow::Result<u16> {
-    Ok(std::net::TcpListener::bind("127.0.0.1:0")?.local_addr()?.port())
+    Ok(std::net::TcpListener::bind("127.0.0.1:0")?
+        .local_addr()?
+        .port())
 }
 
 fn wait_port(port: u16) -> anyhow::Result<()> {
@@ -65,7 +67,13 @@ fn spawn(bin: &Path, args: &[&str]) -> anyhow::Result<Kill> {
         .stdout(Stdio::null())
         .spawn()
         .map(Kill)
-        .map_err(|e| anyhow::anyhow!("cannot start {} {}: {e} (build it: cargo build --release -p cell-sim)", bin.display(), args.join(" ")))
+        .map_err(|e| {
+            anyhow::anyhow!(
+                "cannot start {} {}: {e} (build it: cargo build --release -p cell-sim)",
+                bin.display(),
+                args.join(" ")
+            )
+        })
 }
 
 /// Runs `cell demo`.
@@ -78,8 +86,14 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let sim = cell_sim_path(a.cell_sim)?;
     let port = if a.port == 0 { free_port()? } else { a.port };
     let url = format!("socketcand://127.0.0.1:{port}/cell0");
-    println!("starting the virtual bus on 127.0.0.1:{port} and the software SpiRob board ({})", sim.display());
-    let _bus = spawn(&sim, &["bus", "--port", &port.to_string(), "--stats-every-s", "0"])?;
+    println!(
+        "starting the virtual bus on 127.0.0.1:{port} and the software SpiRob board ({})",
+        sim.display()
+    );
+    let _bus = spawn(
+        &sim,
+        &["bus", "--port", &port.to_string(), "--stats-every-s", "0"],
+    )?;
     wait_port(port)?;
     let _board = spawn(&sim, &["boards", "--spirob", "--bus", &url])?;
     let mut link = Link::open(&url)?;
@@ -115,7 +129,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         cell::report::write_grasp_report(&outcome, &dir)?;
         rows.push((name.clone(), outcome, dir));
     }
-    println!("\n{:<16} {:<9} {:>10} {:>10}  report", "run", "result", "contact s", "done s");
+    println!(
+        "\n{:<16} {:<9} {:>10} {:>10}  report",
+        "run", "result", "contact s", "done s"
+    );
     let mut failed = 0;
     for (name, o, dir) in &rows {
         failed += usize::from(!o.success);

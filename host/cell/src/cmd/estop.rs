@@ -26,7 +26,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     link.estop(!a.release)?;
     let t_sent = link.elapsed_s();
-    println!("emergency stop {} broadcast on {}", if a.release { "release" } else { "ENGAGE" }, a.bus);
+    println!(
+        "emergency stop {} broadcast on {}",
+        if a.release { "release" } else { "ENGAGE" },
+        a.bus
+    );
     // Each board's next heartbeat shows its state.
     let deadline = Instant::now() + Duration::from_millis(400);
     while Instant::now() < deadline {
@@ -34,7 +38,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     let reg = link.registry();
     let mut disobeyed = Vec::new();
-    for b in reg.boards().filter(|b| b.heartbeat.board != cell_protocol::msg::BoardKind::Host) {
+    for b in reg
+        .boards()
+        .filter(|b| b.heartbeat.board != cell_protocol::msg::BoardKind::Host)
+    {
         let fresh = b.heartbeat_s > t_sent;
         let ok = fresh && ((b.heartbeat.state == BoardState::EmergencyStop) != a.release);
         println!(
@@ -42,7 +49,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             b.node,
             format!("{:?}", b.heartbeat.board),
             b.heartbeat.state,
-            if !fresh { " (no heartbeat since)" } else if ok { "" } else { "  <- did not obey" }
+            if !fresh {
+                " (no heartbeat since)"
+            } else if ok {
+                ""
+            } else {
+                "  <- did not obey"
+            }
         );
         if !ok {
             disobeyed.push(b.node);
@@ -51,6 +64,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if disobeyed.is_empty() {
         Ok(())
     } else {
-        anyhow::bail!("boards {disobeyed:?} did not confirm the emergency stop {}", if a.release { "release" } else { "" })
+        anyhow::bail!(
+            "boards {disobeyed:?} did not confirm the emergency stop {}",
+            if a.release { "release" } else { "" }
+        )
     }
 }

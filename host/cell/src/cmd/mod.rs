@@ -1,12 +1,12 @@
 //! The `cell` subcommands, one module each.
 
 pub mod belt;
-pub mod boards;
-pub mod demo;
-pub mod estop;
 pub mod belt_detect;
 pub mod belt_scrape;
+pub mod boards;
 pub mod bus;
+pub mod demo;
+pub mod estop;
 pub mod feeder;
 pub mod spirob;
 pub mod spirob_design;

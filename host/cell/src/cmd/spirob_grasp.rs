@@ -45,7 +45,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let node = NodeId::new(a.node).map_err(|e| anyhow::anyhow!("--node {}: {e}", a.node))?;
     if let Some(d) = a.object_diameter_mm {
         if !(d.is_finite() && (1.0..=300.0).contains(&d)) {
-            anyhow::bail!("--object-diameter-mm {d}: give 1-300 mm (the 15 deg SpiRob grasps 5.6-108 mm)");
+            anyhow::bail!(
+                "--object-diameter-mm {d}: give 1-300 mm (the 15 deg SpiRob grasps 5.6-108 mm)"
+            );
         }
     }
     if !(a.timeout_s.is_finite() && a.timeout_s > 0.0) {
@@ -65,15 +67,36 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let files = cell::report::write_grasp_report(&outcome, &a.out)?;
     println!(
         "{}: {} (contact at {}, done at {}); report: {}",
-        if outcome.feather { "feather touch" } else { "grasp" },
-        if outcome.success { "succeeded".to_string() } else { format!("FAILED: {}", outcome.failure.clone().unwrap_or_default()) },
-        outcome.contact_s.map_or("-".into(), |t| format!("{t:.3} s")),
+        if outcome.feather {
+            "feather touch"
+        } else {
+            "grasp"
+        },
+        if outcome.success {
+            "succeeded".to_string()
+        } else {
+            format!("FAILED: {}", outcome.failure.clone().unwrap_or_default())
+        },
+        outcome
+            .contact_s
+            .map_or("-".into(), |t| format!("{t:.3} s")),
         outcome.done_s.map_or("-".into(), |t| format!("{t:.3} s")),
-        files.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+        files
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
     );
     if outcome.success {
         Ok(())
     } else {
-        anyhow::bail!("the {} did not succeed", if outcome.feather { "feather touch" } else { "grasp" })
+        anyhow::bail!(
+            "the {} did not succeed",
+            if outcome.feather {
+                "feather touch"
+            } else {
+                "grasp"
+            }
+        )
     }
 }

@@ -118,9 +118,14 @@ fn wait_state(
     let deadline = Instant::now() + timeout;
     loop {
         if Instant::now() > deadline {
-            bail!("timed out after {:.1} s waiting for {want:?}", timeout.as_secs_f64());
+            bail!(
+                "timed out after {:.1} s waiting for {want:?}",
+                timeout.as_secs_f64()
+            );
         }
-        let Some(item) = link.next(Duration::from_millis(20))? else { continue };
+        let Some(item) = link.next(Duration::from_millis(20))? else {
+            continue;
+        };
         match item {
             Incoming::Message(r, t) if r.id.source == node => {
                 if let Message::SpirobTelemetry(tm) = r.message {
@@ -131,13 +136,23 @@ fn wait_state(
                         current_a: [tm.motors[0].current_a(), tm.motors[1].current_a()],
                         cable_m: [tm.motors[0].cable_m(), tm.motors[1].cable_m()],
                     };
+                    if p.t_s < 0.0 {
+                        // Telemetry from before this run started.
+                        continue;
+                    }
                     if out.stages.last().is_none_or(|s| s.state != tm.state) {
-                        out.stages.push(Stage { state: tm.state, start_s: p.t_s });
+                        out.stages.push(Stage {
+                            state: tm.state,
+                            start_s: p.t_s,
+                        });
                         progress(&format!("[{:7.3} s] {:?}", p.t_s, tm.state));
                     }
                     if tm.contact && out.contact_s.is_none() && p.t_s >= 0.0 {
                         out.contact_s = Some(p.t_s);
-                        progress(&format!("[{:7.3} s] contact detected (right motor {:.3} A)", p.t_s, p.current_a[1]));
+                        progress(&format!(
+                            "[{:7.3} s] contact detected (right motor {:.3} A)",
+                            p.t_s, p.current_a[1]
+                        ));
                     }
                     out.points.push(p);
                     if want.contains(&tm.state) {
@@ -150,7 +165,9 @@ fn wait_state(
             }
             Incoming::Board(e) => {
                 let affects = match &e {
-                    BoardEvent::Silent { node: n, .. } | BoardEvent::Fault { node: n, .. } => *n == node,
+                    BoardEvent::Silent { node: n, .. } | BoardEvent::Fault { node: n, .. } => {
+                        *n == node
+                    }
                     _ => false,
                 };
                 out.alarms.push(e.to_string());
@@ -165,9 +182,17 @@ fn wait_state(
 }
 
 /// Calibrates the station (empty workspace, the paper's free reach) and returns the threshold, A.
-pub fn calibrate(link: &mut Link, node: NodeId, simulated: bool, progress: &mut dyn FnMut(&str)) -> anyhow::Result<f32> {
+pub fn calibrate(
+    link: &mut Link,
+    node: NodeId,
+    simulated: bool,
+    progress: &mut dyn FnMut(&str),
+) -> anyhow::Result<f32> {
     if simulated {
-        link.send(Message::SimControl(SimCommand::ClearObjects), Destination::Node(node))?;
+        link.send(
+            Message::SimControl(SimCommand::ClearObjects),
+            Destination::Node(node),
+        )?;
     }
     link.command_ok(node, Message::SpirobCommand(SpirobCommand::Pack))?;
     std::thread::sleep(Duration::from_millis(300));
@@ -175,8 +200,24 @@ pub fn calibrate(link: &mut Link, node: NodeId, simulated: bool, progress: &mut 
     link.command_ok(node, Message::SpirobCommand(SpirobCommand::Calibrate))?;
     let mut scratch = GraspOutcome::empty();
     let t0 = link.elapsed_s();
-    wait_state(link, node, &[SpirobState::Calibrating], Duration::from_secs(2), t0, &mut scratch, progress)?;
-    wait_state(link, node, &[SpirobState::Packing], Duration::from_secs(20), t0, &mut scratch, progress)?;
+    wait_state(
+        link,
+        node,
+        &[SpirobState::Calibrating],
+        Duration::from_secs(2),
+        t0,
+        &mut scratch,
+        progress,
+    )?;
+    wait_state(
+        link,
+        node,
+        &[SpirobState::Packing],
+        Duration::from_secs(20),
+        t0,
+        &mut scratch,
+        progress,
+    )?;
     let t = param_f32(link, node, "contact_threshold")?;
     if t <= 0.0 {
         bail!("calibration ended without a threshold");
@@ -206,15 +247,26 @@ impl GraspOutcome {
 
 /// Runs one grasp (or feather touch) and returns what happened. Errors are bus problems or refusals;
 /// a grasp that runs but fails is an `Ok` outcome with `success: false` and the reason.
-pub fn grasp(link: &mut Link, opts: &GraspOptions, progress: &mut dyn FnMut(&str)) -> anyhow::Result<GraspOutcome> {
+pub fn grasp(
+    link: &mut Link,
+    opts: &GraspOptions,
+    progress: &mut dyn FnMut(&str),
+) -> anyhow::Result<GraspOutcome> {
     let node = opts.node;
     let (_, hb) = link
-        .wait_for_board(BoardKind::SpirobController, Some(node), Duration::from_secs(3))
+        .wait_for_board(
+            BoardKind::SpirobController,
+            Some(node),
+            Duration::from_secs(3),
+        )
         .context("the SpiRob controller")?;
     progress(&format!("SpiRob controller at node {node}, {:?}", hb.state));
     if matches!(hb.state, cell_protocol::msg::BoardState::Fault) {
-        link.command_ok(node, Message::ClearFault(cell_protocol::msg::ClearFault { reserved: 0 }))
-            .context("the board is in fault and does not clear")?;
+        link.command_ok(
+            node,
+            Message::ClearFault(cell_protocol::msg::ClearFault { reserved: 0 }),
+        )
+        .context("the board is in fault and does not clear")?;
     }
     let simulated = opts.object_diameter_m.is_some();
     let mut threshold = param_f32(link, node, "contact_threshold")?;
@@ -239,12 +291,27 @@ pub fn grasp(link: &mut Link, opts: &GraspOptions, progress: &mut dyn FnMut(&str
     }
     link.command_ok(node, Message::SpirobCommand(SpirobCommand::Pack))?;
     std::thread::sleep(Duration::from_millis(300));
-    link.command_ok(node, Message::SpirobCommand(SpirobCommand::RetractOnContact(opts.feather)))?;
+    link.command_ok(
+        node,
+        Message::SpirobCommand(SpirobCommand::RetractOnContact(opts.feather)),
+    )?;
     let t0 = link.elapsed_s();
     link.command_ok(node, Message::SpirobCommand(SpirobCommand::AutoGrasp))?;
-    progress(if opts.feather { "reaching; retract on contact" } else { "reaching; wrap and grasp on contact" });
+    progress(if opts.feather {
+        "reaching; retract on contact"
+    } else {
+        "reaching; wrap and grasp on contact"
+    });
     let run = (|| -> anyhow::Result<()> {
-        wait_state(link, node, &[SpirobState::Reaching], Duration::from_secs(2), t0, &mut out, progress)?;
+        wait_state(
+            link,
+            node,
+            &[SpirobState::Reaching],
+            Duration::from_secs(2),
+            t0,
+            &mut out,
+            progress,
+        )?;
         let end = if opts.feather {
             &[SpirobState::Packing][..]
         } else {
@@ -253,7 +320,12 @@ pub fn grasp(link: &mut Link, opts: &GraspOptions, progress: &mut dyn FnMut(&str
         let last = wait_state(link, node, end, opts.timeout, t0, &mut out, progress)?;
         out.final_state = last;
         out.done_s = out.points.last().map(|p| p.t_s);
-        out.success = out.contact_s.is_some() && (if opts.feather { last == SpirobState::Packing } else { last == SpirobState::Holding });
+        out.success = out.contact_s.is_some()
+            && (if opts.feather {
+                last == SpirobState::Packing
+            } else {
+                last == SpirobState::Holding
+            });
         if !out.success {
             out.failure = Some(if out.contact_s.is_none() {
                 "the reach ended without contact".into()
@@ -264,7 +336,15 @@ pub fn grasp(link: &mut Link, opts: &GraspOptions, progress: &mut dyn FnMut(&str
         // Some telemetry after the end, for the plot.
         let settle = Instant::now() + Duration::from_millis(500);
         while Instant::now() < settle {
-            let _ = wait_state(link, node, &[], Duration::from_millis(50), t0, &mut out, progress);
+            let _ = wait_state(
+                link,
+                node,
+                &[],
+                Duration::from_millis(50),
+                t0,
+                &mut out,
+                progress,
+            );
         }
         Ok(())
     })();
@@ -276,7 +356,15 @@ pub fn grasp(link: &mut Link, opts: &GraspOptions, progress: &mut dyn FnMut(&str
     }
     if opts.release && out.final_state == SpirobState::Holding {
         link.command_ok(node, Message::SpirobCommand(SpirobCommand::Release))?;
-        let _ = wait_state(link, node, &[SpirobState::Packing], Duration::from_secs(10), t0, &mut out, progress);
+        let _ = wait_state(
+            link,
+            node,
+            &[SpirobState::Packing],
+            Duration::from_secs(10),
+            t0,
+            &mut out,
+            progress,
+        );
     }
     out.final_state = out.points.last().map_or(out.final_state, |p| p.state);
     Ok(out)
