@@ -1,0 +1,111 @@
+//! The control step's cost, as an image measures it and reports it on its console (semihosting under
+//! QEMU), and as the simulator reads it back: one line format, written and parsed here.
+//!
+//! Under `qemu-system-arm -icount shift=0` one instruction takes exactly 1 ns of virtual time, so a
+//! timer reading taken before and after the step, times the image's own calibration (instructions per
+//! timer count, measured on a loop of known length), is an exact instruction count.
+
+use core::fmt::{self, Write};
+
+/// The prefix of a cost line.
+pub const PREFIX: &str = "tick-cost:";
+
+/// Running statistics of the instructions per control tick.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct TickCost {
+    /// Ticks measured.
+    pub ticks: u64,
+    /// Sum of their instruction counts.
+    pub sum_insn: u64,
+    /// The largest.
+    pub max_insn: u32,
+    /// The smallest (0 before the first tick).
+    pub min_insn: u32,
+}
+
+impl TickCost {
+    /// Records one tick.
+    pub fn record(&mut self, insn: u32) {
+        self.min_insn = if self.ticks == 0 {
+            insn
+        } else {
+            self.min_insn.min(insn)
+        };
+        self.ticks += 1;
+        self.sum_insn += u64::from(insn);
+        self.max_insn = self.max_insn.max(insn);
+    }
+
+    /// Mean instructions per tick.
+    pub fn mean_insn(&self) -> u32 {
+        if self.ticks == 0 {
+            0
+        } else {
+            (self.sum_insn / self.ticks) as u32
+        }
+    }
+
+    /// Writes the cost line (without newline).
+    pub fn write_line(&self, w: &mut impl Write) -> fmt::Result {
+        write!(
+            w,
+            "{PREFIX} ticks={} mean_insn={} max_insn={} min_insn={}",
+            self.ticks,
+            self.mean_insn(),
+            self.max_insn,
+            self.min_insn
+        )
+    }
+
+    /// Reads a cost line back (`None` when the line is not one).
+    pub fn parse_line(line: &str) -> Option<TickCost> {
+        let rest = line.trim().strip_prefix(PREFIX)?;
+        let mut c = TickCost::default();
+        let mut mean = None;
+        for field in rest.split_whitespace() {
+            let (k, v) = field.split_once('=')?;
+            match k {
+                "ticks" => c.ticks = v.parse().ok()?,
+                "mean_insn" => mean = Some(v.parse::<u64>().ok()?),
+                "max_insn" => c.max_insn = v.parse().ok()?,
+                "min_insn" => c.min_insn = v.parse().ok()?,
+                _ => return None,
+            }
+        }
+        c.sum_insn = mean? * c.ticks;
+        Some(c)
+    }
+}
+
+/// Converts timer counts to instructions with the calibration `calib_insn` instructions in
+/// `calib_counts` counts (rounded to nearest).
+pub fn counts_to_insn(counts: u32, calib_insn: u32, calib_counts: u32) -> u32 {
+    if calib_counts == 0 {
+        return 0;
+    }
+    ((u64::from(counts) * u64::from(calib_insn) + u64::from(calib_counts) / 2)
+        / u64::from(calib_counts)) as u32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_round_trips() {
+        let mut c = TickCost::default();
+        for i in [1200, 800, 4000] {
+            c.record(i);
+        }
+        let mut s = heapless::String::<96>::new();
+        c.write_line(&mut s).unwrap();
+        assert_eq!(
+            s.as_str(),
+            "tick-cost: ticks=3 mean_insn=2000 max_insn=4000 min_insn=800"
+        );
+        assert_eq!(TickCost::parse_line(&s), Some(c));
+        assert_eq!(TickCost::parse_line("tick-cost: ticks=x"), None);
+        assert_eq!(TickCost::parse_line("hello"), None);
+        assert_eq!(counts_to_insn(50, 20_000, 500), 2000);
+    }
+}
