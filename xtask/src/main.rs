@@ -163,12 +163,19 @@ fn board_cargo(route: Route, dir: &Path, args: &[&str], target_dir: &Path) -> Co
     cmd
 }
 
+/// Whether the cargo project in `dir` has a binary (a board image) rather than being a library the
+/// images share (`firmware/boards/support`).
+fn is_image(dir: &Path) -> bool {
+    std::fs::read_to_string(dir.join("Cargo.toml"))
+        .is_ok_and(|t| t.lines().any(|l| l.trim() == "[[bin]]"))
+}
+
 fn boards(only: Option<&str>) -> Result<Vec<PathBuf>> {
     let dir = root().join("firmware/boards");
     let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
         .map_err(|e| format!("{}: {e}", dir.display()))?
         .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.join("Cargo.toml").exists())
+        .filter(|p| is_image(p))
         .filter(|p| only.is_none_or(|o| p.file_name().is_some_and(|n| n == o)))
         .collect();
     v.sort();

@@ -4,5 +4,6 @@
 #![deny(missing_docs)]
 
 pub mod boards;
+pub mod qemu;
 pub mod scenario;
 pub mod vbus;

@@ -35,6 +35,11 @@ struct BoardsArgs {
     /// Node id of the SpiRob controller.
     #[arg(long, default_value_t = 10)]
     spirob_node: u8,
+    /// Firmware in the loop: run this qemu-m4 SpiRob image (target/images/qemu-m4/spirob.elf, from
+    /// `cargo xtask images`) under qemu-system-arm as the SpiRob controller, its UARTs bridged (SLCAN)
+    /// to the simulated GM6020s and to --bus. `cell` drives it as it drives the software board.
+    #[arg(long, value_name = "ELF", conflicts_with = "spirob")]
+    qemu_spirob: Option<std::path::PathBuf>,
     /// Seed of the sensor noise.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -43,8 +48,45 @@ struct BoardsArgs {
     quiet: bool,
 }
 
+/// `cell-sim boards --qemu-spirob ELF`: the image under QEMU until it stops or the process is ended.
+fn run_qemu_spirob(a: &BoardsArgs, elf: std::path::PathBuf) -> anyhow::Result<()> {
+    use cell_sim::qemu::{QemuConfig, QemuSpirob};
+    let mut config = QemuConfig::new(elf);
+    config.node = cell_protocol::id::NodeId::new(a.spirob_node)
+        .map_err(|e| anyhow::anyhow!("--spirob-node {}: {e}", a.spirob_node))?;
+    config.station.seed = a.seed;
+    config.echo_console = !a.quiet;
+    let bus = cell_transport::open(&a.bus)?;
+    let name = bus.describe();
+    let mut board = QemuSpirob::start(config, bus)?;
+    eprintln!(
+        "QEMU SpiRob board (node {}) on {name}: mps2-an386, -icount shift=0",
+        a.spirob_node
+    );
+    let mut last_report = std::time::Instant::now();
+    loop {
+        std::thread::sleep(Duration::from_millis(200));
+        board.check()?;
+        if !a.quiet && last_report.elapsed() >= Duration::from_secs(10) {
+            last_report = std::time::Instant::now();
+            let s = board.stats();
+            eprintln!(
+                "[{:9.3} s simulated] {} motor commands, {} cell frames out, {} in, {} bad SLCAN lines",
+                board.sim_time_s(),
+                s.motor_commands,
+                s.cell_out,
+                s.cell_in,
+                s.bad_lines
+            );
+        }
+    }
+}
+
 fn run_boards(a: BoardsArgs) -> anyhow::Result<()> {
     use cell_protocol::id::NodeId;
+    if let Some(elf) = a.qemu_spirob.clone() {
+        return run_qemu_spirob(&a, elf);
+    }
     use cell_sim::boards::runner::{run_realtime, SimBoard};
     let mut boards: Vec<Box<dyn SimBoard>> = Vec::new();
     if a.spirob {
@@ -61,7 +103,7 @@ fn run_boards(a: BoardsArgs) -> anyhow::Result<()> {
         )?));
     }
     if boards.is_empty() {
-        anyhow::bail!("no board chosen: give --spirob");
+        anyhow::bail!("no board chosen: give --spirob or --qemu-spirob ELF");
     }
     let mut bus = cell_transport::open(&a.bus)?;
     eprintln!(

@@ -87,25 +87,3 @@ pub fn counts_to_insn(counts: u32, calib_insn: u32, calib_counts: u32) -> u32 {
         / u64::from(calib_counts)) as u32
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn line_round_trips() {
-        let mut c = TickCost::default();
-        for i in [1200, 800, 4000] {
-            c.record(i);
-        }
-        let mut s = heapless::String::<96>::new();
-        c.write_line(&mut s).unwrap();
-        assert_eq!(
-            s.as_str(),
-            "tick-cost: ticks=3 mean_insn=2000 max_insn=4000 min_insn=800"
-        );
-        assert_eq!(TickCost::parse_line(&s), Some(c));
-        assert_eq!(TickCost::parse_line("tick-cost: ticks=x"), None);
-        assert_eq!(TickCost::parse_line("hello"), None);
-        assert_eq!(counts_to_insn(50, 20_000, 500), 2000);
-    }
-}

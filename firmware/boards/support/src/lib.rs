@@ -9,11 +9,10 @@
 //! - [`config`]: the node ids and motor ids the images are built with.
 //!
 //! The board projects add only their hardware: clocks, pins, controllers, watchdog, LEDs.
-#![cfg_attr(not(test), no_std)]
+#![no_std]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
-#![cfg_attr(test, allow(clippy::unwrap_used, clippy::indexing_slicing))]
 
 pub mod board;
 pub mod can;

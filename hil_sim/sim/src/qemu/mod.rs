@@ -1,0 +1,470 @@
+//! Firmware in the loop: the `qemu-m4` SpiRob image (`firmware/boards/qemu-m4`, bin `spirob`) run by
+//! `qemu-system-arm -machine mps2-an386 -cpu cortex-m4`, attached to the simulated station and to the
+//! cell bus, so that the host drives it exactly as it drives the software board.
+//!
+//! ```text
+//!  qemu-system-arm (the image)          this bridge                            the rest
+//!  UART0 ── SLCAN ── tcp ──▶ motor side: GM6020 commands ──▶ SpirobRig (physics) ─┐
+//!                            ◀── feedback 0x205/0x206 every command ◀──────────────┘
+//!  UART1 ── SLCAN ── tcp ──▶ cell side: frames ⇄ virtual bus (socketcand) ⇄ host (`cell`)
+//!                                        sim_control for the board ──▶ SpirobRig
+//!  semihosting stdout ─────▶ console: `tick-cost:` lines (instructions per control tick)
+//! ```
+//!
+//! Time: the image's SysTick is its clock (1 kHz, virtual time). QEMU runs with `-icount shift=0,
+//! sleep=on`: one instruction is 1 ns of virtual time while the core runs, and virtual time follows the
+//! host's clock while it sleeps in WFI, so the image ticks at about 1 kHz of wall-clock time (the host
+//! drives it in real time, as it drives a real board) and its instruction counts are exact. The
+//! physics is stepped by the image: every motor command frame it sends (one per tick, as the
+//! controller always sends one) advances the rig by 1 ms and answers with both motors' feedback, so
+//! simulated time is the image's tick count whatever QEMU's speed, and the feedback the controller
+//! reads at a tick is the rig's state after the previous tick's command — the software board's order.
+//! A real GM6020 keeps its own clock; here a stalled image also stalls its motors.
+//!
+//! The cell side plays the image's CAN controller: frames from the bus pass the same acceptance filter
+//! as the RoboMaster board's bxCAN ([`board_support::can::cell_filters`]); `sim_control` messages for
+//! the board also go to the rig (objects placed and cleared), as the software board does.
+
+mod console;
+mod link;
+
+use crate::boards::spirob::{is_sim_control_for, RigError, SpirobRig};
+use board_support::can::{accepts, cell_filters};
+use board_support::config;
+use board_support::cost::TickCost;
+use cell_physics::spirob_station::StationParams;
+use cell_protocol::frame::CanFrame;
+use cell_protocol::gm6020::Command;
+use cell_protocol::id::NodeId;
+use cell_protocol::msg::Message;
+use cell_protocol::node::{Receiver, DEFAULT_TRANSFER_TIMEOUT_US};
+use cell_transport::Bus;
+use link::SlcanSocket;
+use std::net::{TcpListener, TcpStream};
+use std::path::PathBuf;
+use std::process::{Child, Command as Process, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc;
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// How long QEMU may take to start and connect its UARTs.
+pub const CONNECT_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// Why the QEMU board could not run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum QemuError {
+    /// The image file is missing.
+    #[error("image {0} not found (build it: cargo xtask images --board qemu-m4)")]
+    NoImage(PathBuf),
+    /// QEMU could not be started.
+    #[error("cannot start {program}: {source} (Debian: apt-get install --no-install-recommends qemu-system-arm)")]
+    Spawn {
+        /// The program.
+        program: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// QEMU did not connect its UARTs in time, or exited before.
+    #[error("QEMU did not connect UART{uart} within {timeout:?}{why}")]
+    Connect {
+        /// Which UART.
+        uart: u8,
+        /// The wait.
+        timeout: Duration,
+        /// QEMU's exit and output, when it exited.
+        why: String,
+    },
+    /// The node id asked for is not the one the image is built with.
+    #[error("node {asked}: the qemu-m4 image is built as node {built} (board_support::config::SPIROB_NODE)")]
+    WrongNode {
+        /// Asked.
+        asked: u8,
+        /// Built in.
+        built: u8,
+    },
+    /// Local sockets.
+    #[error("bridge socket: {0}")]
+    Io(#[from] std::io::Error),
+    /// The simulated station.
+    #[error(transparent)]
+    Rig(#[from] RigError),
+    /// The bridge stopped on an error (the first one).
+    #[error("the QEMU bridge stopped: {0}")]
+    Stopped(String),
+}
+
+/// How to run the image.
+#[derive(Debug, Clone)]
+pub struct QemuConfig {
+    /// The image (ELF).
+    pub elf: PathBuf,
+    /// The QEMU program.
+    pub qemu: PathBuf,
+    /// `-icount shift=N` (None: no icount; instruction counts are then not exact).
+    pub icount_shift: Option<u8>,
+    /// The station's physics.
+    pub station: StationParams,
+    /// The board's node id (must be the image's).
+    pub node: NodeId,
+    /// Print the image's console lines on stderr.
+    pub echo_console: bool,
+}
+
+impl QemuConfig {
+    /// The defaults for `elf`: `qemu-system-arm` from PATH, `-icount shift=0`, the default station,
+    /// the image's node id.
+    pub fn new(elf: impl Into<PathBuf>) -> QemuConfig {
+        QemuConfig {
+            elf: elf.into(),
+            qemu: PathBuf::from("qemu-system-arm"),
+            icount_shift: Some(0),
+            station: StationParams::default(),
+            node: config::node(config::SPIROB_NODE),
+            echo_console: false,
+        }
+    }
+
+    /// The QEMU command line for UARTs on these local ports.
+    pub fn command(&self, motor_port: u16, cell_port: u16) -> Process {
+        let mut p = Process::new(&self.qemu);
+        p.args(["-machine", "mps2-an386", "-cpu", "cortex-m4"])
+            .args(["-display", "none", "-monitor", "none"])
+            .args(["-semihosting-config", "enable=on,target=native"]);
+        if let Some(shift) = self.icount_shift {
+            p.arg("-icount").arg(format!("shift={shift},sleep=on"));
+        }
+        p.arg("-serial")
+            .arg(format!("tcp:127.0.0.1:{motor_port}"))
+            .arg("-serial")
+            .arg(format!("tcp:127.0.0.1:{cell_port}"))
+            .arg("-kernel")
+            .arg(&self.elf);
+        p
+    }
+}
+
+/// Counters of the bridge.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct BridgeStats {
+    /// Motor command frames from the image (= rig milliseconds).
+    pub motor_commands: u64,
+    /// Feedback frames sent to the image.
+    pub feedback_frames: u64,
+    /// Frames from the image to the cell bus.
+    pub cell_out: u64,
+    /// Frames from the cell bus to the image (after the acceptance filter).
+    pub cell_in: u64,
+    /// SLCAN lines from the image that were not SLCAN.
+    pub bad_lines: u64,
+}
+
+struct Shared {
+    rig: Mutex<SpirobRig>,
+    stop: AtomicBool,
+    error: Mutex<Option<String>>,
+    stats: Mutex<BridgeStats>,
+    console: Mutex<console::Console>,
+}
+
+impl Shared {
+    fn fail(&self, what: String) {
+        let mut e = self.error.lock().unwrap_or_else(|p| p.into_inner());
+        e.get_or_insert(what);
+        self.stop.store(true, Ordering::SeqCst);
+    }
+
+    fn count(&self, f: impl FnOnce(&mut BridgeStats)) {
+        f(&mut self.stats.lock().unwrap_or_else(|p| p.into_inner()));
+    }
+}
+
+/// A running QEMU board. Dropping it stops QEMU and the bridge.
+pub struct QemuSpirob {
+    child: Child,
+    shared: Arc<Shared>,
+    threads: Vec<JoinHandle<()>>,
+}
+
+fn accept_within(
+    listener: &TcpListener,
+    uart: u8,
+    child: &mut Child,
+    deadline: Instant,
+) -> Result<TcpStream, QemuError> {
+    listener.set_nonblocking(true)?;
+    loop {
+        match listener.accept() {
+            Ok((s, _)) => {
+                s.set_nonblocking(false)?;
+                s.set_nodelay(true)?;
+                return Ok(s);
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {}
+            Err(e) => return Err(e.into()),
+        }
+        let exited = child.try_wait()?;
+        if exited.is_some() || Instant::now() > deadline {
+            let why = match exited {
+                Some(status) => format!(": QEMU exited with {status}"),
+                None => String::new(),
+            };
+            return Err(QemuError::Connect {
+                uart,
+                timeout: CONNECT_TIMEOUT,
+                why,
+            });
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+impl QemuSpirob {
+    /// Starts QEMU with `config.elf` and bridges it to the station and to `bus`.
+    pub fn start(config: QemuConfig, bus: Box<dyn Bus>) -> Result<QemuSpirob, QemuError> {
+        if config.node.get() != config::SPIROB_NODE {
+            return Err(QemuError::WrongNode {
+                asked: config.node.get(),
+                built: config::SPIROB_NODE,
+            });
+        }
+        if !config.elf.is_file() {
+            return Err(QemuError::NoImage(config.elf.clone()));
+        }
+        let spirob = config::spirob();
+        let rig = SpirobRig::new(config.station, spirob.left, spirob.right)?;
+        let motor_l = TcpListener::bind("127.0.0.1:0")?;
+        let cell_l = TcpListener::bind("127.0.0.1:0")?;
+        let mut cmd = config.command(motor_l.local_addr()?.port(), cell_l.local_addr()?.port());
+        let mut child = cmd
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .map_err(|source| QemuError::Spawn {
+                program: config.qemu.display().to_string(),
+                source,
+            })?;
+        let deadline = Instant::now() + CONNECT_TIMEOUT;
+        let connected = accept_within(&motor_l, 0, &mut child, deadline)
+            .and_then(|m| Ok((m, accept_within(&cell_l, 1, &mut child, deadline)?)));
+        let (motor, cell) = match connected {
+            Ok(c) => c,
+            Err(e) => {
+                let _ = child.kill();
+                let _ = child.wait();
+                return Err(e);
+            }
+        };
+        let shared = Arc::new(Shared {
+            rig: Mutex::new(rig),
+            stop: AtomicBool::new(false),
+            error: Mutex::new(None),
+            stats: Mutex::new(BridgeStats::default()),
+            console: Mutex::new(console::Console::new(config.echo_console)),
+        });
+        let mut threads = Vec::new();
+        let stdout = child.stdout.take();
+        let spawn = |name: &str, f: Box<dyn FnOnce() + Send>| {
+            std::thread::Builder::new()
+                .name(name.into())
+                .spawn(f)
+                .map_err(QemuError::Io)
+        };
+        let motor = SlcanSocket::new(motor)?;
+        let cell = SlcanSocket::new(cell)?;
+        let (to_bus, from_image) = mpsc::channel::<CanFrame>();
+        let s = shared.clone();
+        threads.push(spawn("qemu-motor", Box::new(move || motor_side(motor, &s)))?);
+        let s = shared.clone();
+        let cell_rx = cell.try_clone()?;
+        threads.push(spawn(
+            "qemu-cell-rx",
+            Box::new(move || image_to_bus(cell_rx, to_bus, &s)),
+        )?);
+        let s = shared.clone();
+        let node = config.node;
+        threads.push(spawn(
+            "qemu-cell-bus",
+            Box::new(move || bus_side(bus, cell, from_image, node, &s)),
+        )?);
+        if let Some(out) = stdout {
+            let s = shared.clone();
+            threads.push(spawn(
+                "qemu-console",
+                Box::new(move || console::read(out, &s.console)),
+            )?);
+        }
+        Ok(QemuSpirob {
+            child,
+            shared,
+            threads,
+        })
+    }
+
+    /// `Err` once QEMU has exited or the bridge stopped on an error.
+    pub fn check(&mut self) -> Result<(), QemuError> {
+        if let Some(e) = self
+            .shared
+            .error
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .clone()
+        {
+            return Err(QemuError::Stopped(e));
+        }
+        if let Some(status) = self.child.try_wait()? {
+            return Err(QemuError::Stopped(format!(
+                "QEMU exited with {status}; last console lines: {}",
+                self.console_tail(5).join(" | ")
+            )));
+        }
+        Ok(())
+    }
+
+    /// The image's latest control-step cost report.
+    pub fn tick_cost(&self) -> Option<TickCost> {
+        self.shared
+            .console
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .cost
+    }
+
+    /// The last `n` console lines of the image.
+    pub fn console_tail(&self, n: usize) -> Vec<String> {
+        self.shared
+            .console
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .tail(n)
+    }
+
+    /// Bridge counters.
+    pub fn stats(&self) -> BridgeStats {
+        *self.shared.stats.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// Simulated time of the station (the image's ticks that commanded the motors), s.
+    pub fn sim_time_s(&self) -> f64 {
+        self.shared
+            .rig
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .truth()
+            .time_s
+    }
+
+    /// Stops QEMU and the bridge.
+    pub fn stop(&mut self) {
+        self.shared.stop.store(true, Ordering::SeqCst);
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+        for t in self.threads.drain(..) {
+            let _ = t.join();
+        }
+    }
+}
+
+impl Drop for QemuSpirob {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
+
+/// The motor bus: each command frame steps the rig 1 ms and is answered with the feedback frames.
+fn motor_side(mut uart: SlcanSocket, shared: &Shared) {
+    let result = uart.run(&shared.stop, |frame, uart| {
+        if Command::decode(&frame).is_none() {
+            // Not a GM6020 command: a motor ignores it.
+            return Ok(());
+        }
+        let feedback = {
+            let mut rig = shared.rig.lock().unwrap_or_else(|p| p.into_inner());
+            rig.on_motor_frame(&frame);
+            rig.step_1ms().map_err(|e| e.to_string())?;
+            rig.feedback_frames()
+        };
+        uart.send(&feedback).map_err(|e| e.to_string())?;
+        shared.count(|s| {
+            s.motor_commands += 1;
+            s.feedback_frames += feedback.len() as u64;
+        });
+        Ok(())
+    });
+    finish("motor bus (UART0)", result, &uart, shared);
+}
+
+fn finish(what: &str, result: Result<(), String>, uart: &SlcanSocket, shared: &Shared) {
+    shared.count(|s| s.bad_lines += uart.bad_lines());
+    if let Err(e) = result {
+        if !shared.stop.load(Ordering::SeqCst) {
+            shared.fail(format!("{what}: {e}"));
+        }
+    }
+}
+
+/// The image's cell-bus frames, to the bus thread.
+fn image_to_bus(mut uart: SlcanSocket, to_bus: mpsc::Sender<CanFrame>, shared: &Shared) {
+    let result = uart.run(&shared.stop, |frame, _| {
+        shared.count(|s| s.cell_out += 1);
+        to_bus
+            .send(frame)
+            .map_err(|_| "the bus side stopped".to_string())
+    });
+    finish("cell bus (UART1)", result, &uart, shared);
+}
+
+/// The virtual bus: the image's frames out; frames that pass the board's filter in; `sim_control`
+/// for the board to the rig.
+fn bus_side(
+    mut bus: Box<dyn Bus>,
+    uart: SlcanSocket,
+    from_image: mpsc::Receiver<CanFrame>,
+    node: NodeId,
+    shared: &Shared,
+) {
+    let filters = cell_filters(node);
+    let mut sim_rx: Receiver<2> = Receiver::new(Some(node), DEFAULT_TRANSFER_TIMEOUT_US);
+    let t0 = Instant::now();
+    let mut step = || -> Result<(), String> {
+        loop {
+            match from_image.try_recv() {
+                Ok(f) => bus.send(&f).map_err(|e| e.to_string())?,
+                Err(mpsc::TryRecvError::Empty) => break,
+                Err(mpsc::TryRecvError::Disconnected) => return Err("UART1 closed".into()),
+            }
+        }
+        let Some(tf) = bus
+            .recv(Duration::from_millis(1))
+            .map_err(|e| e.to_string())?
+        else {
+            return Ok(());
+        };
+        let f = tf.frame;
+        if is_sim_control_for(&f, node) {
+            let now_us = t0.elapsed().as_micros() as u64;
+            if let Ok(Some(r)) = sim_rx.accept(&f, now_us) {
+                if let Message::SimControl(cmd) = r.message {
+                    let mut rig = shared.rig.lock().unwrap_or_else(|p| p.into_inner());
+                    rig.sim_command(cmd).map_err(|e| e.to_string())?;
+                }
+            }
+        }
+        if accepts(&filters, &f) {
+            uart.send(&[f]).map_err(|e| e.to_string())?;
+            shared.count(|s| s.cell_in += 1);
+        }
+        Ok(())
+    };
+    while !shared.stop.load(Ordering::SeqCst) {
+        if let Err(e) = step() {
+            if !shared.stop.load(Ordering::SeqCst) {
+                shared.fail(format!("cell bus bridge: {e}"));
+            }
+            return;
+        }
+    }
+}

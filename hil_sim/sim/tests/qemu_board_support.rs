@@ -1,0 +1,301 @@
+//! Tests of `board-support` (firmware/boards/support), the no_std library the board images share and
+//! the QEMU bridge uses: it is outside the root workspace, so its tests live here.
+
+use board_support::board::{leds, Board, CanPort, Leds, NoBus, NodeOnly};
+use board_support::can::{accepts, cell_filters, BitTiming, TimingError, ONE_MBIT_AT_45_MHZ};
+use board_support::cost::{counts_to_insn, TickCost};
+use board_support::serial::{Serial, SlcanPort};
+use board_support::slcan::{self, Decoder, Line, SlcanError, MAX_LINE};
+use cell_firmware::io::TxFull;
+use cell_firmware::node::NodeConfig;
+use cell_protocol::frame::{CanFrame, CanId};
+use cell_protocol::id::{Destination, NodeId};
+use cell_protocol::msg::{BoardKind, BoardState, MessageKind};
+use cell_protocol::node::cell_id;
+use proptest::prelude::*;
+use std::cell::Cell;
+use std::collections::VecDeque;
+use std::rc::Rc;
+
+fn decode_all(bytes: &[u8]) -> Vec<Result<Line, SlcanError>> {
+    let mut d = Decoder::default();
+    bytes.iter().filter_map(|&b| d.push(b)).collect()
+}
+
+#[test]
+fn slcan_reference_forms() {
+    let f = CanFrame::new(CanId::Standard(0x1FE), &[0x12, 0x34]).unwrap();
+    let mut buf = [0; MAX_LINE];
+    let n = slcan::encode(&f, &mut buf);
+    assert_eq!(&buf[..n], b"t1FE21234\r");
+    let e = CanFrame::new(CanId::Extended(0x14C0_3F8A), &[]).unwrap();
+    let n = slcan::encode(&e, &mut buf);
+    assert_eq!(&buf[..n], b"T14C03F8A0\r");
+    assert_eq!(
+        decode_all(b"t1fe21234\rT14C03F8A0\rS8\rO\rC\rV\r\r\x07"),
+        [
+            Ok(Line::Frame(f)),
+            Ok(Line::Frame(e)),
+            Ok(Line::Bitrate(8)),
+            Ok(Line::Open),
+            Ok(Line::Close),
+            Ok(Line::Version),
+            Ok(Line::Ok),
+            Ok(Line::Error)
+        ]
+    );
+}
+
+#[test]
+fn slcan_bad_lines_are_named_and_do_not_swallow_the_next() {
+    let got = decode_all(b"t1FE3AB\rt80010\rT2000000000\rt12G0\rx\rt1239\rt1230\r");
+    assert_eq!(got[0], Err(SlcanError::BadLength));
+    assert_eq!(got[1], Err(SlcanError::IdOutOfRange(0x800)));
+    assert_eq!(got[2], Err(SlcanError::IdOutOfRange(0x2000_0000)));
+    assert_eq!(got[3], Err(SlcanError::BadHex(3)));
+    assert_eq!(got[4], Err(SlcanError::Unsupported(b'x')));
+    assert_eq!(got[5], Err(SlcanError::BadDlc(9)));
+    assert!(matches!(got[6], Ok(Line::Frame(_))));
+    let mut long = vec![b'1'; 40];
+    long.extend_from_slice(b"\rt1230\r");
+    let got = decode_all(&long);
+    assert_eq!(got[0], Err(SlcanError::LineTooLong));
+    assert!(matches!(got[1], Ok(Line::Frame(_))));
+}
+
+fn any_frame() -> impl Strategy<Value = CanFrame> {
+    let id = prop_oneof![
+        (0u16..=0x7FF).prop_map(CanId::Standard),
+        (0u32..=0x1FFF_FFFF).prop_map(CanId::Extended)
+    ];
+    (id, proptest::collection::vec(any::<u8>(), 0..=8))
+        .prop_map(|(id, d)| CanFrame::new(id, &d).unwrap())
+}
+
+proptest! {
+    #[test]
+    fn slcan_round_trips_every_classic_frame(frames in proptest::collection::vec(any_frame(), 1..20)) {
+        let mut bytes = Vec::new();
+        let mut buf = [0u8; MAX_LINE];
+        for f in &frames {
+            let n = slcan::encode(f, &mut buf);
+            prop_assert!(n <= MAX_LINE);
+            bytes.extend_from_slice(&buf[..n]);
+        }
+        let back: Vec<CanFrame> = decode_all(&bytes)
+            .into_iter()
+            .map(|l| match l { Ok(Line::Frame(f)) => f, other => panic!("{other:?}") })
+            .collect();
+        prop_assert_eq!(back, frames);
+    }
+
+    #[test]
+    fn slcan_decoder_never_panics_on_noise(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
+        let _ = decode_all(&bytes);
+    }
+}
+
+#[test]
+fn bxcan_reference_timing_is_one_mbit_on_45_mhz() {
+    let t = ONE_MBIT_AT_45_MHZ;
+    assert_eq!((t.prescaler, t.bs1, t.bs2), (5, 3, 5));
+    assert_eq!(t.quanta(), 9);
+    assert_eq!(t.bitrate(45_000_000), Ok(1_000_000));
+    assert!((t.sample_point() - 4.0 / 9.0).abs() < 1e-6);
+    // BRP 4, TS1 2, TS2 4, SJW 0 (RM0090 CAN_BTR).
+    assert_eq!(t.btr(), (4 << 20) | (2 << 16) | 4);
+    // The same timing on another clock is refused, not silently wrong.
+    assert_eq!(
+        t.bitrate(42_000_000),
+        Err(TimingError::NotExact(42_000_000, 933_333))
+    );
+    let bad = BitTiming { bs2: 9, ..t };
+    assert_eq!(
+        bad.bitrate(45_000_000),
+        Err(TimingError::FieldOutOfRange("bs2"))
+    );
+}
+
+#[test]
+fn cell_filter_takes_own_and_broadcast_only() {
+    let me = NodeId::new(10).unwrap();
+    let f = cell_filters(me);
+    let frame = |dest| {
+        let id = cell_id(MessageKind::SpirobCommand, dest, NodeId::HOST);
+        CanFrame::new(CanId::Extended(id.to_raw()), &[0xE0]).unwrap()
+    };
+    assert!(accepts(&f, &frame(Destination::Node(me))));
+    assert!(accepts(&f, &frame(Destination::Broadcast)));
+    for other in [1u8, 11, 126] {
+        let n = NodeId::new(other).unwrap();
+        assert!(!accepts(&f, &frame(Destination::Node(n))), "node {other}");
+    }
+    let std = CanFrame::new(CanId::Standard(0x205), &[0; 8]).unwrap();
+    assert!(!accepts(&f, &std));
+}
+
+#[test]
+fn cost_line_round_trips() {
+    let mut c = TickCost::default();
+    for i in [1200, 800, 4000] {
+        c.record(i);
+    }
+    let mut s = String::new();
+    c.write_line(&mut s).unwrap();
+    assert_eq!(
+        s,
+        "tick-cost: ticks=3 mean_insn=2000 max_insn=4000 min_insn=800"
+    );
+    assert_eq!(TickCost::parse_line(&s), Some(c));
+    assert_eq!(TickCost::parse_line("tick-cost: ticks=x"), None);
+    assert_eq!(TickCost::parse_line("hello"), None);
+    assert_eq!(counts_to_insn(50, 20_000, 500), 2000);
+    assert_eq!(counts_to_insn(50, 20_000, 0), 0);
+}
+
+/// A port that takes `room` frames and records them.
+#[derive(Default)]
+struct Port {
+    room: usize,
+    sent: Vec<CanFrame>,
+}
+
+impl CanPort for Port {
+    fn try_send(&mut self, frame: &CanFrame) -> Result<(), TxFull> {
+        if self.room == 0 {
+            return Err(TxFull);
+        }
+        self.room -= 1;
+        self.sent.push(*frame);
+        Ok(())
+    }
+    fn try_recv(&mut self) -> Option<CanFrame> {
+        None
+    }
+}
+
+fn wrist_board() -> Board<NodeOnly> {
+    Board::new(NodeOnly::new(NodeConfig {
+        node: NodeId::new(20).unwrap(),
+        host: NodeId::HOST,
+        board: BoardKind::WristFt,
+    }))
+}
+
+#[test]
+fn node_only_board_heartbeats_at_10_hz_and_a_full_port_keeps_the_order() {
+    let mut b = wrist_board();
+    let mut cell = Port {
+        room: 1000,
+        ..Port::default()
+    };
+    for ms in 0..250u64 {
+        b.tick(ms * 1000);
+        b.flush(&mut NoBus, &mut cell);
+    }
+    assert!(cell
+        .sent
+        .iter()
+        .all(|f| matches!(f.id(), CanId::Extended(id) if id & 0x7F == 20)));
+    // At 0, 100 and 200 ms; each heartbeat is one transfer (start-of-transfer bit in the tail byte).
+    let starts = cell
+        .sent
+        .iter()
+        .filter(|f| f.data().last().is_some_and(|t| t & 0x80 != 0));
+    assert_eq!(starts.count(), 3);
+
+    // The same first heartbeat through a port that takes one frame at a time: same frames, same order.
+    let mut slow = Port::default();
+    let mut b2 = wrist_board();
+    b2.tick(0);
+    for _ in 0..20 {
+        slow.room = 1;
+        b2.flush(&mut NoBus, &mut slow);
+    }
+    let per_heartbeat = cell.sent.len() / 3;
+    assert_eq!(slow.sent, cell.sent[..per_heartbeat]);
+}
+
+#[test]
+fn leds_show_the_state() {
+    let off = Leds {
+        green: false,
+        red: false,
+    };
+    assert_eq!(
+        leds(BoardState::Idle, 0),
+        Leds {
+            green: true,
+            ..off
+        }
+    );
+    assert_eq!(leds(BoardState::Idle, 600_000), off);
+    assert_eq!(leds(BoardState::Active, 150_000), off);
+    assert_eq!(leds(BoardState::Fault, 150_000), Leds { red: true, ..off });
+    assert_eq!(leds(BoardState::EmergencyStop, 300_000), off);
+    assert_eq!(wrist_board().leds(0), leds(BoardState::Idle, 0));
+}
+
+/// A loop-back line whose transmitter takes `room` bytes.
+struct Wire {
+    rx: VecDeque<u8>,
+    tx: Vec<u8>,
+    room: Rc<Cell<usize>>,
+}
+
+impl Serial for Wire {
+    fn read(&mut self) -> Option<u8> {
+        self.rx.pop_front()
+    }
+    fn write(&mut self, byte: u8) -> bool {
+        if self.room.get() == 0 {
+            return false;
+        }
+        self.room.set(self.room.get() - 1);
+        self.tx.push(byte);
+        true
+    }
+}
+
+fn wire(rx: &[u8], room: usize) -> (Wire, Rc<Cell<usize>>) {
+    let room = Rc::new(Cell::new(room));
+    (
+        Wire {
+            rx: rx.iter().copied().collect(),
+            tx: Vec::new(),
+            room: room.clone(),
+        },
+        room,
+    )
+}
+
+#[test]
+fn slcan_port_frames_round_trip_and_bad_lines_are_counted() {
+    let (w, _) = wire(b"\rt20580102030405060708\rtXYZ\r\x07T0000000A0\r", 1000);
+    let mut p: SlcanPort<Wire, 64> = SlcanPort::new(w);
+    let f = p.try_recv().unwrap();
+    assert_eq!(f.id(), CanId::Standard(0x205));
+    assert_eq!(f.data(), [1, 2, 3, 4, 5, 6, 7, 8]);
+    assert_eq!(p.try_recv().unwrap().id(), CanId::Extended(0xA));
+    assert_eq!(p.try_recv(), None);
+    let s = p.stats();
+    assert_eq!((s.frames_in, s.bad_lines, s.refusals), (2, 1, 1));
+    assert_eq!(s.last_error, Some(SlcanError::BadHex(1)));
+    p.try_send(&f).unwrap();
+    assert_eq!(p.serial().tx, b"C\rS8\rO\rt20580102030405060708\r");
+}
+
+#[test]
+fn slcan_port_backs_up_then_refuses() {
+    let (w, room) = wire(b"", 0);
+    let mut p: SlcanPort<Wire, 32> = SlcanPort::new(w);
+    let f = CanFrame::new(CanId::Standard(0x1FE), &[0; 8]).unwrap();
+    // 7 set-up bytes + 22 = 29 fit in 32; the next 22 do not.
+    assert!(p.try_send(&f).is_ok());
+    assert_eq!(p.try_send(&f), Err(TxFull));
+    room.set(100);
+    p.pump();
+    assert!(!p.sending());
+    assert!(p.try_send(&f).is_ok());
+    assert_eq!(p.stats().frames_out, 2);
+}
