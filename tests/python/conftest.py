@@ -59,3 +59,18 @@ def vbus():
 
 def vcan0_exists() -> bool:
     return pathlib.Path("/sys/class/net/vcan0").exists()
+
+
+@pytest.fixture
+def spirob_board(vbus):
+    """A software SpiRob board (node 10) on the virtual bus; yields the bus port."""
+    proc = subprocess.Popen(
+        [str(binary("cell-sim")), "boards", "--spirob", "--quiet",
+         "--bus", f"socketcand://127.0.0.1:{vbus}/cell0"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    try:
+        yield vbus
+    finally:
+        proc.terminate()
+        proc.wait(timeout=5)

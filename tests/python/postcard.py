@@ -157,3 +157,51 @@ class Reassembler:
         if crc16_ccitt_false(payload) != crc:
             raise ValueError("bad CRC")
         return payload
+
+
+def varint(n: int) -> bytes:
+    out = bytearray()
+    while True:
+        b = n & 0x7F
+        n >>= 7
+        if n:
+            out.append(b | 0x80)
+        else:
+            out.append(b)
+            return bytes(out)
+
+
+def cell_id(priority: int, kind: int, dest: int, src: int) -> int:
+    """The 29-bit identifier (protocol/README.md): priority, kind, destination, source."""
+    return (priority << 26) | (kind << 14) | (dest << 7) | src
+
+
+def frames(payload: bytes, tid: int):
+    """Splits a payload into classic-CAN frames with tail bytes (and CRC when multi-frame)."""
+    if len(payload) <= 7:
+        return [payload + bytes([0xE0 | (tid & 0x1F)])]
+    crc = crc16_ccitt_false(payload)
+    stream = payload + crc.to_bytes(2, "big")
+    out, toggle = [], True
+    for i in range(0, len(stream), 7):
+        chunk = stream[i:i + 7]
+        tail = (tid & 0x1F) | (0x20 if toggle else 0)
+        if i == 0:
+            tail |= 0x80
+        if i + 7 >= len(stream):
+            tail |= 0x40
+        out.append(chunk + bytes([tail]))
+        toggle = not toggle
+    return out
+
+
+SPIROB_COMMANDS = ["Calibrate", "Pack", "Reach", "Wrap", "Grasp", "AutoGrasp", "Hold", "Release",
+                   "RetractOnContact", "SetThresholds", "SetSpeeds", "Stop"]
+REJECTIONS = ["WrongState", "Faulted", "InvalidArgument", "NotCalibrated"]
+
+
+def decode_command_ack(payload: bytes) -> dict:
+    r = Reader(payload)
+    kind, tid = r.u16(), r.u8()
+    ok = r.varint(5) == 0
+    return {"kind": kind, "transfer_id": tid, "result": "Ok" if ok else r.enum(REJECTIONS)}

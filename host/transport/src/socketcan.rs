@@ -101,3 +101,28 @@ impl Bus for SocketCanBus {
         format!("socketcan:{}", self.iface)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Runs where `vcan0` exists (`ip link add dev vcan0 type vcan && ip link set up vcan0`); elsewhere
+    /// it says so and passes, since the kernel has no CAN to test against.
+    #[test]
+    fn frames_cross_vcan0_both_ways() {
+        if !interface_exists("vcan0") {
+            eprintln!("no vcan0 here: SocketCAN test skipped (the virtual bus tests cover the same traffic)");
+            return;
+        }
+        let mut a = SocketCanBus::open("vcan0").unwrap();
+        let mut b = SocketCanBus::open("vcan0").unwrap();
+        for f in [
+            CanFrame::new(CanId::Extended(0x14C03F8A), &[1, 2, 3]).unwrap(),
+            CanFrame::new(CanId::Standard(0x205), &[0; 8]).unwrap(),
+        ] {
+            a.send(&f).unwrap();
+            let got = b.recv(Duration::from_secs(1)).unwrap().unwrap();
+            assert_eq!(got.frame, f);
+        }
+    }
+}
