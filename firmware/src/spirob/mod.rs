@@ -259,10 +259,8 @@ impl SpirobController {
                 }
             }
             Some(Event::EmergencyStop(true)) => self.enter(SpirobState::EmergencyStop),
-            Some(Event::EmergencyStop(false)) => {
-                if self.state == SpirobState::EmergencyStop {
-                    self.enter(SpirobState::Idle);
-                }
+            Some(Event::EmergencyStop(false)) if self.state == SpirobState::EmergencyStop => {
+                self.enter(SpirobState::Idle);
             }
             Some(Event::HostLost) => self.raise(FaultCode::HostHeartbeatLost, 0, 0, cell),
             _ => {}
@@ -572,10 +570,8 @@ impl SpirobController {
                     self.enter(S::Holding);
                 }
             }
-            S::Releasing | S::Retracting => {
-                if self.right.cable_m(r) <= self.reach_start_m {
-                    self.enter(S::Packing);
-                }
+            S::Releasing | S::Retracting if self.right.cable_m(r) <= self.reach_start_m => {
+                self.enter(S::Packing);
             }
             _ => {}
         }
