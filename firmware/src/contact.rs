@@ -122,6 +122,13 @@ impl ContactDetector {
         self.calibration_max_a
     }
 
+    /// A sample that only runs the filter (no calibration record, no detection, debounce cleared): for
+    /// the blanking window at the start of a move, so that the filter is settled when detection starts.
+    pub fn track(&mut self, current_a: f32) -> f32 {
+        self.debounce.reset();
+        self.filter.update(libm::fabsf(current_a))
+    }
+
     /// A detection sample. Without a threshold it never reports contact.
     pub fn update(&mut self, current_a: f32) -> ContactSample {
         let filtered_a = self.filter.update(libm::fabsf(current_a));

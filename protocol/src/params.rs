@@ -150,9 +150,9 @@ pub const SPIROB: &[ParamSpec] = &[
         0x0102,
         "wrap_ramp",
         "N m/s",
-        0.01,
+        0.001,
         10.0,
-        0.5,
+        0.05,
         "rate at which the left torque ramps to zero while wrapping"
     ),
     f32p!(
@@ -161,7 +161,7 @@ pub const SPIROB: &[ParamSpec] = &[
         "",
         0.0,
         5.0,
-        0.3,
+        0.05,
         "contact threshold = calibrated maximum * (1 + margin) + floor"
     ),
     f32p!(
@@ -170,7 +170,7 @@ pub const SPIROB: &[ParamSpec] = &[
         "A",
         0.05,
         3.0,
-        0.8,
+        0.4,
         "right-motor current that ends grasping"
     ),
     f32p!(
@@ -197,7 +197,7 @@ pub const SPIROB: &[ParamSpec] = &[
         "Hz",
         1.0,
         400.0,
-        60.0,
+        10.0,
         "low-pass cut-off of the measured current"
     ),
     f32p!(
@@ -269,7 +269,7 @@ pub const SPIROB: &[ParamSpec] = &[
         "A",
         0.0,
         1.0,
-        0.03,
+        0.005,
         "absolute margin added to the contact threshold"
     ),
     f32p!(
@@ -278,7 +278,7 @@ pub const SPIROB: &[ParamSpec] = &[
         "m",
         0.005,
         0.5,
-        0.075,
+        0.12,
         "right cable travel of a full reach (calibration length; reaching stops there)"
     ),
     f32p!(
@@ -316,6 +316,15 @@ pub const SPIROB: &[ParamSpec] = &[
         10.0,
         0.5,
         "speed-mode set points ramp at this acceleration (no start-up current spike)"
+    ),
+    f32p!(
+        0x0115,
+        "contact_blanking",
+        "s",
+        0.0,
+        2.0,
+        0.5,
+        "contact detection (and the calibration record) starts this long after a reach starts"
     ),
 ];
 

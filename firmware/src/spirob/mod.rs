@@ -69,6 +69,7 @@ pub mod param {
     pub const PRETENSION_CURRENT: u16 = 0x0112;
     pub const POSITION_GAIN: u16 = 0x0113;
     pub const CABLE_ACCEL: u16 = 0x0114;
+    pub const CONTACT_BLANKING: u16 = 0x0115;
 }
 
 /// Which motors, and the board's identity.
@@ -100,6 +101,7 @@ struct Settings {
     pretension_current_a: f32,
     gains: LoopGains,
     contact: ContactConfig,
+    blanking_ticks: u32,
 }
 
 impl Settings {
@@ -135,6 +137,7 @@ impl Settings {
                 floor_a: p.f32(param::CONTACT_FLOOR),
                 debounce: p.u32(param::CONTACT_DEBOUNCE),
             },
+            blanking_ticks: (p.f32(param::CONTACT_BLANKING) / DT_S) as u32,
         }
     }
 }
@@ -158,6 +161,8 @@ pub struct SpirobController {
     wrap_current_a: f32,
     grasp_filter: LowPass,
     over_current_ticks: [u32; 2],
+    /// Ticks since the present state was entered.
+    state_ticks: u32,
     ticks: u32,
     last_tick_us: Option<u64>,
 }
@@ -188,6 +193,7 @@ impl SpirobController {
             wrap_current_a: 0.0,
             grasp_filter: LowPass::new(settings.contact.cutoff_hz, DT_S),
             over_current_ticks: [0; 2],
+            state_ticks: 0,
             ticks: 0,
             last_tick_us: None,
             core,
@@ -207,6 +213,11 @@ impl SpirobController {
     /// The contact threshold in force, A (None: not calibrated).
     pub fn contact_threshold_a(&self) -> Option<f32> {
         self.detector.threshold_a()
+    }
+
+    /// The largest filtered right current of the last calibration reach, A.
+    pub fn calibration_max_a(&self) -> Option<f32> {
+        self.detector.calibration_max_a()
     }
 
     /// The board core (parameters, liveness).
@@ -462,6 +473,7 @@ impl SpirobController {
             _ => {}
         }
         self.state = to;
+        self.state_ticks = 0;
     }
 
     fn raise(&mut self, code: FaultCode, index: u8, value: i32, cell: &mut impl CanTx) {
@@ -524,9 +536,15 @@ impl SpirobController {
         let s = self.settings;
         let r = s.gains.spool_radius_m;
         let travel = self.right.cable_m(r) - self.reach_start_m;
+        let armed = self.state_ticks >= s.blanking_ticks;
+        self.state_ticks = self.state_ticks.saturating_add(1);
         match self.state {
             S::Calibrating => {
-                self.detector.calibrate(self.right.current_a());
+                if armed {
+                    self.detector.calibrate(self.right.current_a());
+                } else {
+                    self.detector.track(self.right.current_a());
+                }
                 if travel >= s.reach_travel_m {
                     if let Some(t) = self.detector.finish_calibration() {
                         let _ = self
@@ -538,8 +556,13 @@ impl SpirobController {
                 }
             }
             S::Reaching => {
-                let sample = self.detector.update(self.right.current_a());
-                if sample.contact {
+                let contact = if armed {
+                    self.detector.update(self.right.current_a()).contact
+                } else {
+                    self.detector.track(self.right.current_a());
+                    false
+                };
+                if contact {
                     self.contact = true;
                     if self.feather {
                         self.enter(S::Retracting);

@@ -135,6 +135,9 @@ impl Motor {
         if is_loop && !was_loop {
             self.speed_pi = Pi::new(gains.kp, gains.ki, gains.current_limit_a);
             self.speed_pi.reset_to(self.command_a);
+        }
+        if matches!(mode, Mode::Speed(_)) && !matches!(self.mode, Mode::Speed(_)) {
+            // The set-point ramp starts from where the cable is going now.
             self.speed_ref_m_s = f32::from(self.speed_rpm) * RAD_S_PER_RPM * gains.spool_radius_m;
         }
         self.mode = mode;

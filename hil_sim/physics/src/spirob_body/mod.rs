@@ -250,6 +250,8 @@ pub struct SpirobBody {
     object_dof: Vec<Option<usize>>,
     kin: Kinematics,
     tensions: [f64; 2],
+    /// Drag at the tip (a feather brushing it), N.
+    tip_drag_n: f64,
     time_s: f64,
 }
 
@@ -365,6 +367,7 @@ impl SpirobBody {
             object_dof: Vec::new(),
             kin: Kinematics::default(),
             tensions: [0.0; 2],
+            tip_drag_n: 0.0,
             time_s: 0.0,
         };
         for spec in objects {
@@ -516,6 +519,55 @@ impl SpirobBody {
     /// The objects with their contact state.
     pub fn objects(&self) -> &[ObjectState] {
         &self.objects
+    }
+
+    /// Sets a drag at the tip, N: a force of this size against the tip's velocity (regularised
+    /// Coulomb, like the table friction), as a feather brushing the tip exerts. 0 removes it.
+    pub fn set_tip_drag(&mut self, force_n: f64) -> Result<(), BodyError> {
+        if !(force_n.is_finite() && force_n >= 0.0) {
+            return Err(BodyError::BadParam {
+                name: "tip_drag_n",
+                value: force_n,
+            });
+        }
+        self.tip_drag_n = force_n;
+        Ok(())
+    }
+
+    /// The drag at the tip, N.
+    pub fn tip_drag_n(&self) -> f64 {
+        self.tip_drag_n
+    }
+
+    /// Lets go of a fixed object: from now on it is free on the table with `table_friction`, at rest
+    /// where it was (someone who held it in place lets go, or lifts it so that it hangs in the wrap
+    /// with `table_friction` 0). A free object stays as it is.
+    pub fn release_object(&mut self, index: usize, table_friction: f64) -> Result<(), BodyError> {
+        let bad = |what: &str| BodyError::BadObject {
+            index,
+            what: what.to_string(),
+        };
+        if !(table_friction.is_finite() && table_friction >= 0.0) {
+            return Err(bad("table friction must be finite and non-negative"));
+        }
+        let o = self.objects.get_mut(index).ok_or_else(|| bad("no such object"))?;
+        if let ObjectMount::Fixed = o.spec.mount {
+            o.spec.mount = ObjectMount::Free { table_friction };
+            o.velocity_m_s = [0.0; 2];
+            o.angular_velocity_rad_s = 0.0;
+        }
+        // Free objects' coordinates follow the joints in object order.
+        let mut next = self.joints.len();
+        for (o, dof) in self.objects.iter().zip(self.object_dof.iter_mut()) {
+            *dof = match o.spec.mount {
+                ObjectMount::Fixed => None,
+                ObjectMount::Free { .. } => {
+                    next += 3;
+                    Some(next - 3)
+                }
+            };
+        }
+        Ok(())
     }
 
     /// Sets the external force on an object's centre (a load to hold), N.
@@ -734,6 +786,7 @@ impl SpirobBody {
         }
         self.add_contacts(&mut sys, &mut row);
         self.add_table_friction(&mut sys, &mut row);
+        self.add_tip_drag(&mut sys, &mut row);
         // Solve (M + h D + h^2 K) dv = h (f - h K v).
         let rhs = (&sys.f - &sys.kv * h) * h;
         let dv = sys
@@ -921,6 +974,28 @@ impl SpirobBody {
         }
         for o in &mut self.objects {
             o.touching_units.sort_unstable();
+        }
+    }
+
+    /// The tip drag, regularised Coulomb: F = -F_d tanh(|v| / v_s) v / |v| at the tip point, written
+    /// as a secant damping along x and y (as the table friction).
+    fn add_tip_drag(&self, sys: &mut System, row: &mut [f64]) {
+        if self.tip_drag_n <= 0.0 {
+            return;
+        }
+        let tip = self.tip_position_m();
+        let v = self.kin.point_velocity(0, tip);
+        let speed = geometry::norm(v);
+        let vs = self.params.stiction_speed_m_s;
+        let c = if speed > 1e-9 {
+            self.tip_drag_n * (speed / vs).tanh() / speed
+        } else {
+            self.tip_drag_n / vs
+        };
+        for (axis, vel) in [([1.0, 0.0], v[0]), ([0.0, 1.0], v[1])] {
+            row.iter_mut().for_each(|r| *r = 0.0);
+            self.add_party_row(Party::Unit(0), tip, axis, 1.0, row);
+            sys.add_term(row, -c * vel, 0.0, c);
         }
     }
 

@@ -3,7 +3,7 @@
 use cell_firmware::io::{CanTx, FrameQueue};
 use cell_firmware::spirob::{SpirobConfig, SpirobController};
 use cell_physics::gm6020::Drive;
-use cell_physics::spirob_body::ObjectMount;
+use cell_physics::spirob_body::{ObjectMount, ObjectSpec};
 use cell_physics::spirob_station::{
     fixed_object, object_on_reach_m, record_free_reach, FreeReach, SpirobStation, StationParams,
 };
@@ -33,6 +33,21 @@ pub struct Truth {
     pub tension_n: [f64; 2],
     /// Tip position, base frame, m.
     pub tip_m: [f64; 2],
+    /// Drag of the feather on the tip now, N (0 when none touches it).
+    pub tip_drag_n: f64,
+}
+
+/// A feather held in the workspace: while the body's tip is within `radius_m` of `at_m` it drags on
+/// the tip with `force_n` against the tip's motion (the paper's Fig. 5A: a feather touched by the
+/// reaching robot). Base frame, m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Feather {
+    /// Where it is held.
+    pub at_m: [f64; 2],
+    /// How far from `at_m` it touches the tip, m.
+    pub radius_m: f64,
+    /// Its drag on the tip, N.
+    pub force_n: f64,
 }
 
 /// Why the rig could not do what was asked.
@@ -63,6 +78,7 @@ pub struct SpirobRig {
     drives: [Drive; 2],
     last_command_us: Option<u64>,
     now_us: u64,
+    feather: Option<Feather>,
 }
 
 impl SpirobRig {
@@ -85,6 +101,7 @@ impl SpirobRig {
             drives: [Drive::Current(0.0); 2],
             last_command_us: None,
             now_us: 0,
+            feather: None,
         })
     }
 
@@ -126,6 +143,39 @@ impl SpirobRig {
         station.set_packed_left(PACKED_TENSIONS_N.0, PACKED_TENSIONS_N.1)?;
         self.station = station;
         Ok(())
+    }
+
+    /// Rebuilds the workspace with these objects, wherever they are; the body goes back to its packed
+    /// state (as [`SpirobRig::set_objects`]).
+    pub fn set_object_specs(&mut self, specs: Vec<ObjectSpec>) -> Result<(), RigError> {
+        let mut station = SpirobStation::new(self.params, specs)?;
+        station.set_packed_left(PACKED_TENSIONS_N.0, PACKED_TENSIONS_N.1)?;
+        self.station = station;
+        Ok(())
+    }
+
+    /// Holds a feather in the workspace (None takes it away).
+    pub fn set_feather(&mut self, feather: Option<Feather>) {
+        self.feather = feather;
+    }
+
+    /// A point of the free reach's tip path, `fraction` (0..1) of the way along it by path length:
+    /// where a feather (or anything the tip should meet) goes. Base frame, m.
+    pub fn tip_path_point_m(&self, fraction: f64) -> [f64; 2] {
+        let path = &self.reach.tip_path_m;
+        let total: f64 = path
+            .windows(2)
+            .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+            .sum();
+        let goal = total * fraction.clamp(0.0, 1.0);
+        let mut along = 0.0;
+        for w in path.windows(2) {
+            along += (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+            if along >= goal {
+                return w[1];
+            }
+        }
+        path.last().copied().unwrap_or([0.0; 2])
     }
 
     /// Applies a simulator command from the bus.
@@ -174,6 +224,18 @@ impl SpirobRig {
         } else {
             self.drives
         };
+        let drag = self.feather.map_or(0.0, |f| {
+            let tip = self.station.tip_position_m();
+            if (tip[0] - f.at_m[0]).hypot(tip[1] - f.at_m[1]) <= f.radius_m {
+                f.force_n
+            } else {
+                0.0
+            }
+        });
+        self.station
+            .body_mut()
+            .set_tip_drag(drag)
+            .map_err(cell_physics::spirob_station::StationError::from)?;
         self.station.step(1e-3, drives)?;
         Ok(())
     }
@@ -218,6 +280,7 @@ impl SpirobRig {
                 self.station.cable(Side::Right).tension_n,
             ],
             tip_m: self.station.tip_position_m(),
+            tip_drag_n: self.station.body().tip_drag_n(),
         }
     }
 }

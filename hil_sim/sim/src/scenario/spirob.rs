@@ -6,8 +6,10 @@ use cell_firmware::io::FrameQueue;
 use cell_physics::spirob_station::StationParams;
 use cell_protocol::id::{Destination, NodeId};
 use cell_protocol::msg::{
-    CommandAck, Message, SimCommand, SpirobCommand, SpirobState, SpirobTelemetry, TimeSync,
+    BoardKind, CommandAck, Message, ParamError, ParamSet, ParamValue, SimCommand, SpirobCommand,
+    SpirobState, SpirobTelemetry, TimeSync,
 };
+use cell_protocol::params;
 use cell_protocol::node::{Receiver, Sender, DEFAULT_TRANSFER_TIMEOUT_US};
 use cell_protocol::transfer::Mtu;
 
@@ -29,6 +31,43 @@ pub struct Sample {
     pub truth: Truth,
 }
 
+/// What one commanded run (a grasp, a feather reach) did, times relative to the command, s.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Run {
+    /// First time any unit touched an object (ground truth).
+    pub first_touch_s: Option<f64>,
+    /// First time the objects' normal force passed the level asked for (ground truth).
+    pub force_level_s: Option<f64>,
+    /// First time the board raised its contact flag.
+    pub detected_s: Option<f64>,
+    /// Every state the board went through, with its entry time.
+    pub stages: Vec<(SpirobState, f64)>,
+    /// Ground truth at the end.
+    pub end: Truth,
+    /// The board's state at the end.
+    pub final_state: SpirobState,
+}
+
+impl Run {
+    /// Entry time of the first visit of `state`.
+    pub fn entered_s(&self, state: SpirobState) -> Option<f64> {
+        self.stages.iter().find(|(s, _)| *s == state).map(|(_, t)| *t)
+    }
+}
+
+/// What a load did to a held object.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoadTest {
+    /// The load, N, pulling the object away from the base (along base -> object centre).
+    pub load_n: f64,
+    /// How far the object moved from where it was let go, m.
+    pub displacement_m: f64,
+    /// Units still touching at the end.
+    pub touching_units: usize,
+    /// Normal force at the end, N.
+    pub contact_normal_n: f64,
+}
+
 /// A board and a scripted host in lockstep.
 pub struct Lockstep {
     /// The board.
@@ -45,6 +84,7 @@ pub struct Lockstep {
     pub acks: Vec<CommandAck>,
     /// Other messages received (heartbeats, faults, param replies).
     pub other: Vec<(f64, Message)>,
+    release: Option<(SpirobState, f64)>,
 }
 
 impl Lockstep {
@@ -61,6 +101,7 @@ impl Lockstep {
             telemetry: Vec::new(),
             acks: Vec::new(),
             other: Vec::new(),
+            release: None,
         })
     }
 
@@ -97,6 +138,17 @@ impl Lockstep {
                 }))?;
             }
             self.board.step_1ms(self.now_us, &mut self.out)?;
+            if let Some((state, mu)) = self.release {
+                if self.board.controller.state() == state {
+                    self.board
+                        .rig
+                        .station_mut()
+                        .body_mut()
+                        .release_object(0, mu)
+                        .map_err(cell_physics::spirob_station::StationError::from)?;
+                    self.release = None;
+                }
+            }
             while let Some(f) = self.out.pop() {
                 if let Ok(Some(r)) = self.rx.accept(&f, self.now_us) {
                     match r.message {
@@ -120,6 +172,13 @@ impl Lockstep {
             self.now_us += 1000;
         }
         Ok(())
+    }
+
+    /// Lets go of the held (fixed) object 0 as soon as the board enters `state`: from then on it is
+    /// free on the table with `table_friction` (a person handing the object over lets go once the
+    /// robot has wrapped it; the paper's objects are "handed over by humans"). None: never.
+    pub fn release_when(&mut self, state: Option<SpirobState>, table_friction: f64) {
+        self.release = state.map(|s| (s, table_friction));
     }
 
     /// Runs until the board is in `state` (true) or `timeout_ms` passed (false).
@@ -156,6 +215,109 @@ impl Lockstep {
         }))?;
         self.command(SpirobCommand::Pack)?;
         self.run_ms(300)
+    }
+
+    /// Sets a parameter by name (the host's way: `param_set`); returns the board's answer.
+    pub fn set_param(
+        &mut self,
+        name: &str,
+        value: ParamValue,
+    ) -> Result<Result<ParamValue, ParamError>, RigError> {
+        let Some(spec) = params::find_by_name(BoardKind::SpirobController, name) else {
+            return Ok(Err(ParamError::Unknown));
+        };
+        let n = self.other.len();
+        self.send(Message::ParamSet(ParamSet { id: spec.id, value }))?;
+        self.run_ms(1)?;
+        Ok(self.other[n..]
+            .iter()
+            .find_map(|(_, m)| match m {
+                Message::ParamReply(r) if r.id == spec.id => Some(r.result),
+                _ => None,
+            })
+            .unwrap_or(Err(ParamError::Unknown)))
+    }
+
+    /// Sends `cmd` and runs until the board is in `until` (or `timeout_ms`), then `settle_ms` more;
+    /// reports what happened, with the force level `level_n` for [`Run::force_level_s`].
+    pub fn run_command(
+        &mut self,
+        cmd: SpirobCommand,
+        until: SpirobState,
+        timeout_ms: u64,
+        settle_ms: u64,
+        level_n: f64,
+    ) -> Result<Run, RigError> {
+        let first = self.samples.len();
+        let t0 = self.t_s();
+        self.command(cmd)?;
+        // The command takes effect at once; wait one tick so that a state equal to `until` before
+        // the command does not end the run.
+        self.run_ms(1)?;
+        self.run_until(until, timeout_ms)?;
+        self.run_ms(settle_ms)?;
+        let samples = self.samples.get(first..).unwrap_or(&[]);
+        let rel = |s: &Sample| s.t_s - t0;
+        let mut stages: Vec<(SpirobState, f64)> = Vec::new();
+        for s in samples {
+            if stages.last().is_none_or(|(st, _)| *st != s.state) {
+                stages.push((s.state, rel(s)));
+            }
+        }
+        let end = samples
+            .last()
+            .map(|s| s.truth)
+            .unwrap_or_else(|| self.board.rig.truth());
+        Ok(Run {
+            first_touch_s: samples
+                .iter()
+                .find(|s| s.truth.touching_units > 0)
+                .map(rel),
+            force_level_s: samples
+                .iter()
+                .find(|s| s.truth.contact_normal_n > level_n)
+                .map(rel),
+            detected_s: samples.iter().find(|s| s.contact).map(rel),
+            stages,
+            end,
+            final_state: self.board.controller.state(),
+        })
+    }
+
+    /// The load test of a grasp: the (fixed) object is let go (free, no table friction: only the
+    /// wrap holds it), a load ramps up over `ramp_ms` to `load_n` pulling it away from the base, and
+    /// stays for `hold_ms`.
+    pub fn load_test(
+        &mut self,
+        load_n: f64,
+        ramp_ms: u64,
+        hold_ms: u64,
+    ) -> Result<LoadTest, RigError> {
+        let body = self.board.rig.station_mut().body_mut();
+        body.release_object(0, 0.0)
+            .map_err(cell_physics::spirob_station::StationError::from)?;
+        let start = body.objects().first().map(|o| o.centre_m).unwrap_or([0.0; 2]);
+        let n = start[0].hypot(start[1]).max(1e-9);
+        let dir = [start[0] / n, start[1] / n];
+        for k in 0..ramp_ms + hold_ms {
+            let f = load_n * ((k + 1) as f64 / ramp_ms.max(1) as f64).min(1.0);
+            self.board
+                .rig
+                .station_mut()
+                .body_mut()
+                .set_object_force(0, [f * dir[0], f * dir[1]])
+                .map_err(cell_physics::spirob_station::StationError::from)?;
+            self.run_ms(1)?;
+        }
+        let o = self.board.rig.station().objects().first().cloned();
+        Ok(LoadTest {
+            load_n,
+            displacement_m: o
+                .as_ref()
+                .map_or(f64::INFINITY, |o| (o.centre_m[0] - start[0]).hypot(o.centre_m[1] - start[1])),
+            touching_units: o.as_ref().map_or(0, |o| o.touching_units.len()),
+            contact_normal_n: o.as_ref().map_or(0.0, |o| o.contact_normal_n),
+        })
     }
 
     /// Time of the first sample where the truth shows contact above `level_n`, s.
