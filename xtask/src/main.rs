@@ -8,6 +8,8 @@
 //! - `cargo xtask check-targets`: builds `cell-protocol` and `cell-firmware` for the board target.
 //! - `cargo xtask qemu BOARD BIN [--timeout-s N]`: runs an image under `qemu-system-arm -machine
 //!   mps2-an386 -cpu cortex-m4` with semihosting and returns its exit code.
+//! - `cargo xtask tick-cost`: the qemu-m4 SpiRob image's instructions per control tick in QEMU
+//!   (firmware-in-the-loop grasp), against 180 000 cycles (1 ms at 180 MHz), budget 10 %.
 //! - `cargo xtask demo`: builds `cell` and `cell-sim` and runs `cell demo`.
 
 use std::path::{Path, PathBuf};
@@ -267,10 +269,14 @@ fn images(board: Option<&str>, route: &str) -> Result<()> {
             .and_then(|n| n.to_str())
             .unwrap_or("board")
             .to_string();
-        let target_dir = root().join("target/boards").join(match route {
-            Route::Rustup => "rustup",
-            Route::Debian => "debian",
-        });
+        // One target directory per board: two boards may have a binary of the same name (`spirob`).
+        let target_dir = root()
+            .join("target/boards")
+            .join(match route {
+                Route::Rustup => "rustup",
+                Route::Debian => "debian",
+            })
+            .join(&name);
         run(&mut board_cargo(route, &b, &[], &target_dir))?;
         let budget = read_budget(&b)?;
         let dest = out_root.join(&name);
@@ -381,6 +387,34 @@ fn demo(args: &[String]) -> Result<()> {
         .args(args))
 }
 
+/// The control step's cost on the Cortex-M4: builds the qemu-m4 image, runs the firmware-in-the-loop
+/// grasp (hil_sim/sim/tests/qemu_spirob.rs) and prints its cost line: instructions per control tick
+/// under `-icount shift=0`, against the 180 000 cycles of a 1 ms tick at 180 MHz (budget 10 %).
+fn tick_cost(route: &str) -> Result<()> {
+    images(Some("qemu-m4"), route)?;
+    let out = Command::new("cargo")
+        .current_dir(root())
+        .args(["test", "-p", "cell-sim", "--test", "qemu_spirob", "--"])
+        .args(["--ignored", "--nocapture", "--test-threads=1"])
+        .output()
+        .map_err(|e| format!("cannot run cargo test: {e}"))?;
+    let text = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<&str> = text
+        .lines()
+        .filter(|l| l.starts_with("control tick"))
+        .collect();
+    if !out.status.success() || lines.is_empty() {
+        return Err(format!(
+            "the firmware-in-the-loop run failed or printed no cost:\n{text}\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        ));
+    }
+    for l in lines {
+        println!("{l}");
+    }
+    Ok(())
+}
+
 fn flag<'a>(args: &'a [String], name: &str) -> Option<&'a str> {
     args.iter()
         .position(|a| a == name)
@@ -392,6 +426,7 @@ const HELP: &str = "cargo xtask COMMAND
   images [--board B] [--route auto|rustup|debian]   build board images (ELF, BIN, HEX) and check size budgets
   check-targets [--route ...]                       build cell-protocol and cell-firmware for thumbv7em-none-eabihf
   qemu BOARD BIN [--timeout-s N] [-- QEMU ARGS]      run an image under qemu-system-arm (mps2-an386) with semihosting
+  tick-cost [--route ...]                           control-step cost of the qemu-m4 SpiRob image in QEMU vs 180 000 cycles
   demo [ARGS]                                       build cell and cell-sim (release) and run `cell demo`";
 
 fn main() -> ExitCode {
@@ -420,6 +455,7 @@ fn main() -> ExitCode {
                 Err(e) => Err(e),
             }
         }
+        Some("tick-cost") => tick_cost(route),
         Some("demo") => demo(&args[1..]),
         Some("help") | Some("--help") | None => {
             println!("{HELP}");

@@ -3,6 +3,12 @@
 //! CMSDK UARTs: UART0 is the motor bus (the GM6020s, standard frames), UART1 the cell bus (29-bit
 //! frames). The simulator's bridge (`hil_sim/sim/src/qemu`) is the CAN adapter at the other end of each.
 //!
+//! Lockstep with the simulated motors: the simulator steps its physics 1 ms per motor command and
+//! answers with the feedback at once; a tick runs only once the answer to the previous tick's command
+//! is in (or after `MAX_WAIT_TICKS` periods without it), so the image's clock (`now_us`, one
+//! millisecond per tick run) and the physics stay in step however loaded the host is. A real GM6020
+//! answers within the same millisecond, so on hardware this wait never happens.
+//!
 //! SysTick's pending bit is the 1 kHz tick. The core sleeps in WFI with PRIMASK set (no handler ever
 //! runs): a received byte or the tick wakes it, and the loop polls. Each tick's cost (the control step
 //! and the SLCAN encoding of what it sends) is measured in SysTick counts, converted to instructions
@@ -23,6 +29,12 @@ use cortex_m_semihosting::{debug, hprintln};
 /// Nominal line rate (QEMU does not pace its UARTs; a real link would need at least ~500 kbaud for
 /// the two 1 kHz feedback frames).
 const BAUD: u32 = 921_600;
+
+/// Feedback frames the simulated motors answer each command frame with (both GM6020s).
+const FEEDBACK_PER_COMMAND: u32 = 2;
+/// SysTick periods a tick waits for the answer to the previous command before it runs anyway (and
+/// the controller sees the feedback age, as on a real bus).
+const MAX_WAIT_TICKS: u32 = 200;
 
 #[entry]
 fn main() -> ! {
@@ -46,19 +58,37 @@ fn main() -> ! {
     let mut cell: SlcanPort<CmsdkUart, 2048> = SlcanPort::new(cell_uart);
     let mut cost = TickCost::default();
     let mut now_us: u64 = 0;
+    // Lockstep with the simulated motors: the frames_in count at which the answer to the last
+    // command is complete, and the SysTick periods waited for it.
+    let mut feedback_due: u32 = 0;
+    let mut waited: u32 = 0;
+    let mut held: u32 = 0;
     loop {
         motor.serial().clear_rx_wake();
         cell.serial().clear_rx_wake();
         board.receive(&mut motor, &mut cell, now_us);
         if clock::take_tick() {
-            let start = clock::now_counts();
-            board.tick(now_us);
-            board.flush(&mut motor, &mut cell);
-            let counts = clock::elapsed_counts(start, clock::now_counts());
-            cost.record(counts_to_insn(counts, calib_insn, calib_counts));
-            now_us += 1000;
-            if board.ticks() % 1000 == 0 {
-                report(&cost);
+            let answered = motor.stats().frames_in.wrapping_sub(feedback_due) as i32 >= 0;
+            if !answered && waited < MAX_WAIT_TICKS {
+                waited += 1;
+                held = held.wrapping_add(1);
+            } else {
+                waited = 0;
+                let out_before = motor.stats().frames_out;
+                let start = clock::now_counts();
+                board.tick(now_us);
+                board.flush(&mut motor, &mut cell);
+                let counts = clock::elapsed_counts(start, clock::now_counts());
+                cost.record(counts_to_insn(counts, calib_insn, calib_counts));
+                let commands = motor.stats().frames_out.wrapping_sub(out_before);
+                feedback_due = motor
+                    .stats()
+                    .frames_in
+                    .wrapping_add(FEEDBACK_PER_COMMAND.wrapping_mul(commands));
+                now_us += 1000;
+                if board.ticks() % 1000 == 0 {
+                    report(&cost, held);
+                }
             }
         }
         board.flush(&mut motor, &mut cell);
@@ -74,11 +104,12 @@ fn main() -> ! {
     }
 }
 
-fn report(cost: &TickCost) {
+fn report(cost: &TickCost, held: u32) {
     let mut line = heapless::String::<96>::new();
     if cost.write_line(&mut line).is_ok() {
         hprintln!("{}", line.as_str());
     }
+    hprintln!("spirob: {} periods held for motor feedback", held);
 }
 
 fn fail(why: &str) -> ! {

@@ -1,0 +1,58 @@
+//! The pin map of the RoboMaster Development Board Type A (STM32F427IIH6), the one table the images
+//! use.
+//!
+//! | signal | pin | AF | board connector / part | source |
+//! |---|---|---|---|---|
+//! | CAN1_RX (motor bus) | PD0 | AF9 | CAN1 (4-pin "CAN1" header) | [1], [2] |
+//! | CAN1_TX (motor bus) | PD1 | AF9 | CAN1 | [1], [2] |
+//! | CAN2_RX (cell bus) | PB12 | AF9 | CAN2 (4-pin "CAN2" header) | [1], [2] |
+//! | CAN2_TX (cell bus) | PB13 | AF9 | CAN2 | [1], [2] |
+//! | LED green (active low) | PF14 | out | green LED by the power input | [1], [3] |
+//! | LED red (active low) | PE11 | out | red LED by the power input | [1], [3] |
+//! | LED bar 1-8 (active low) | PG1-PG8 | out | eight green LEDs (not used) | [3] |
+//! | 12 MHz HSE | PH0/PH1 | - | crystal | [1], [4] |
+//! | SWD | PA13/PA14 | AF0 | SWD header (probe-rs, ST-Link) | [1] |
+//!
+//! [1] DJI, *RoboMaster Development Board Type A User Guide* (pin and connector table, CAN1/CAN2 ports).
+//! [2] DJI, RoboMaster `DevelopmentBoard-Examples` (the CubeMX `can.c` of the Type A examples: CAN1 on
+//!     PD0/PD1, CAN2 on PB12/PB13, AF9, prescaler 5, BS1 3 tq, BS2 5 tq at APB1 45 MHz).
+//! [3] modm's `robomaster-dev-board-a` board file (LEDs PG1-PG8 and PF14 green, PE11 red, driven high
+//!     to switch off; 12 MHz crystal, PLL M 6 N 180 P 2).
+//! [4] ST, STM32F427xx datasheet (DS9405) and RM0090 (alternate-function table: AF9 = CAN1/CAN2).
+//!
+//! Check these against the board's own schematic before wiring anything else to it.
+
+use crate::gpio::{Pin, Port};
+
+/// The pins one STM32 image uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PinMap {
+    /// CAN1 receive (motor bus).
+    pub can1_rx: Pin,
+    /// CAN1 transmit.
+    pub can1_tx: Pin,
+    /// CAN2 receive (cell bus).
+    pub can2_rx: Pin,
+    /// CAN2 transmit.
+    pub can2_tx: Pin,
+    /// Alternate function of the four CAN pins.
+    pub can_af: u8,
+    /// Green status LED.
+    pub led_green: Pin,
+    /// Red status LED.
+    pub led_red: Pin,
+    /// The LEDs light when their pin is low.
+    pub leds_active_low: bool,
+}
+
+/// RoboMaster Development Board Type A.
+pub const ROBOMASTER_A: PinMap = PinMap {
+    can1_rx: Pin::new(Port::D, 0),
+    can1_tx: Pin::new(Port::D, 1),
+    can2_rx: Pin::new(Port::B, 12),
+    can2_tx: Pin::new(Port::B, 13),
+    can_af: 9,
+    led_green: Pin::new(Port::F, 14),
+    led_red: Pin::new(Port::E, 11),
+    leds_active_low: true,
+};
