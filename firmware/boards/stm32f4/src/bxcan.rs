@@ -129,8 +129,7 @@ impl BxCan {
         if !wait(SPINS, || c.reg(MSR).is(MSR_INAK | MSR_SLAK, MSR_INAK)) {
             return Err(CanError::NoInit);
         }
-        c.reg(MCR)
-            .modify(MCR_NART | MCR_TTCM, MCR_TXFP | MCR_ABOM);
+        c.reg(MCR).modify(MCR_NART | MCR_TTCM, MCR_TXFP | MCR_ABOM);
         // Normal mode (LBKM, SILM clear).
         c.reg(BTR).write(timing.btr());
         c.reg(MCR).modify(MCR_INRQ, 0);
@@ -173,8 +172,10 @@ impl CanPort for BxCan {
         }
         let [b0, b1, b2, b3, b4, b5, b6, b7] = bytes;
         self.reg(base + 0x4).write(n as u32);
-        self.reg(base + 0x8).write(u32::from_le_bytes([b0, b1, b2, b3]));
-        self.reg(base + 0xC).write(u32::from_le_bytes([b4, b5, b6, b7]));
+        self.reg(base + 0x8)
+            .write(u32::from_le_bytes([b0, b1, b2, b3]));
+        self.reg(base + 0xC)
+            .write(u32::from_le_bytes([b4, b5, b6, b7]));
         self.reg(base).write(id_bits(frame.id()) | TIR_TXRQ);
         self.stats.sent = self.stats.sent.wrapping_add(1);
         Ok(())

@@ -71,7 +71,9 @@ impl Pin {
         let n = u32::from(self.n);
         self.port.reg(OTYPER).modify(1 << n, 0);
         self.port.reg(PUPDR).modify(0b11 << (2 * n), 0);
-        self.port.reg(MODER).modify(0b11 << (2 * n), 0b01 << (2 * n));
+        self.port
+            .reg(MODER)
+            .modify(0b11 << (2 * n), 0b01 << (2 * n));
     }
 
     /// Alternate function `af` (0..=15), push-pull, very high speed, no pull.
@@ -89,7 +91,9 @@ impl Pin {
         self.port.reg(OTYPER).modify(1 << n, 0);
         self.port.reg(OSPEEDR).modify(0, 0b11 << (2 * n));
         self.port.reg(PUPDR).modify(0b11 << (2 * n), 0);
-        self.port.reg(MODER).modify(0b11 << (2 * n), 0b10 << (2 * n));
+        self.port
+            .reg(MODER)
+            .modify(0b11 << (2 * n), 0b10 << (2 * n));
     }
 
     /// Drives an output high or low (atomic, through BSRR).

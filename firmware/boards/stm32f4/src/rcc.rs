@@ -83,7 +83,7 @@ pub enum ClockError {
 pub fn init_180mhz() -> Result<(), ClockError> {
     RCC_APB1ENR.modify(0, APB1ENR_PWREN);
     let _ = RCC_APB1ENR.read(); // the enable takes effect before PWR is touched
-    // VOS is written while the PLL is off (RM0090 §5.4.1: it takes effect when the PLL starts).
+                                // VOS is written while the PLL is off (RM0090 §5.4.1: it takes effect when the PLL starts).
     PWR_CR.modify(0, PWR_CR_VOS_SCALE1);
 
     RCC_CR.modify(0, CR_HSEON);
@@ -94,9 +94,8 @@ pub fn init_180mhz() -> Result<(), ClockError> {
     if !wait(SPINS, || RCC_CR.is(CR_PLLRDY, 0)) {
         return Err(ClockError::Pll);
     }
-    RCC_PLLCFGR.write(
-        PLL_M | (PLL_N << 6) | ((PLL_P / 2 - 1) << 16) | PLLCFGR_SRC_HSE | (PLL_Q << 24),
-    );
+    RCC_PLLCFGR
+        .write(PLL_M | (PLL_N << 6) | ((PLL_P / 2 - 1) << 16) | PLLCFGR_SRC_HSE | (PLL_Q << 24));
     RCC_CR.modify(0, CR_PLLON);
     if !wait(SPINS, || RCC_CR.is(CR_PLLRDY, CR_PLLRDY)) {
         return Err(ClockError::Pll);

@@ -138,4 +138,3 @@ fn run_loop<L: Logic>(
         board.flush(motor, cell);
     }
 }
-

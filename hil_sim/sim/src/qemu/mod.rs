@@ -136,10 +136,12 @@ impl QemuConfig {
         if let Some(shift) = self.icount_shift {
             p.arg("-icount").arg(format!("shift={shift},sleep=on"));
         }
+        // nodelay: QEMU writes the UART's bytes one at a time; with Nagle on its socket a line would
+        // wait for the peer's delayed ACK (tens of ms) after its first byte.
         p.arg("-serial")
-            .arg(format!("tcp:127.0.0.1:{motor_port}"))
+            .arg(format!("tcp:127.0.0.1:{motor_port},nodelay=on"))
             .arg("-serial")
-            .arg(format!("tcp:127.0.0.1:{cell_port}"))
+            .arg(format!("tcp:127.0.0.1:{cell_port},nodelay=on"))
             .arg("-kernel")
             .arg(&self.elf);
         p
