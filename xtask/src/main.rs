@@ -387,15 +387,16 @@ fn demo(args: &[String]) -> Result<()> {
         .args(args))
 }
 
-/// The control step's cost on the Cortex-M4: builds the qemu-m4 image, runs the firmware-in-the-loop
-/// grasp (hil_sim/sim/tests/qemu_spirob.rs) and prints its cost line: instructions per control tick
+/// The control step's cost on the Cortex-M4: builds the qemu-m4 image, runs it in QEMU while it
+/// calibrates (hil_sim/sim/tests/qemu_spirob.rs, `qemu_board_tick_cost_while_calibrating`) and prints
+/// its cost line: instructions per control tick
 /// under `-icount shift=0`, against the 180 000 cycles of a 1 ms tick at 180 MHz (budget 10 %).
 fn tick_cost(route: &str) -> Result<()> {
     images(Some("qemu-m4"), route)?;
     let out = Command::new("cargo")
         .current_dir(root())
         .args(["test", "-p", "cell-sim", "--test", "qemu_spirob", "--"])
-        .args(["--ignored", "--nocapture", "--test-threads=1"])
+        .args(["qemu_board_tick_cost_while_calibrating", "--ignored", "--nocapture"])
         .output()
         .map_err(|e| format!("cannot run cargo test: {e}"))?;
     let text = String::from_utf8_lossy(&out.stdout);

@@ -2,8 +2,9 @@
 //! pending bit is the control tick; its current value is the fine timer of the cost measurement.
 //!
 //! Time under QEMU: with `-icount shift=0` the virtual clock advances 1 ns per instruction while the
-//! core runs and follows the host's clock while it sleeps in WFI (`sleep=on`), so the tick is 1 ms of
-//! virtual time and a count of SysTick is exactly 40 instructions of running code. [`calibrate`]
+//! core runs (and, while it sleeps in WFI, follows the host's clock with `sleep=on` or jumps to the
+//! next timer with `sleep=off`, the bridge's choice), so the tick is 1 ms of virtual time and a count of
+//! SysTick is exactly 40 instructions of running code. [`calibrate`]
 //! measures that ratio on a loop of known length instead of assuming it.
 
 use cortex_m::peripheral::syst::SystClkSource;

@@ -11,14 +11,21 @@
 //!  semihosting stdout ─────▶ console: `tick-cost:` lines (instructions per control tick)
 //! ```
 //!
-//! Time: the image's SysTick is its clock (1 kHz, virtual time). QEMU runs with `-icount shift=0,
-//! sleep=on`: one instruction is 1 ns of virtual time while the core runs, and virtual time follows the
-//! host's clock while it sleeps in WFI, so the image ticks at about 1 kHz of wall-clock time (the host
-//! drives it in real time, as it drives a real board) and its instruction counts are exact. The
-//! physics is stepped by the image: every motor command frame it sends (one per tick, as the
-//! controller always sends one) advances the rig by 1 ms and answers with both motors' feedback, so
-//! simulated time is the image's tick count whatever QEMU's speed, and the feedback the controller
-//! reads at a tick is the rig's state after the previous tick's command — the software board's order.
+//! Time: the bridge is the clock. The physics is stepped by the image: every motor command frame it
+//! sends (one per tick, as the controller always sends one) advances the rig by 1 ms and is answered
+//! with both motors' feedback, and the image runs its next tick only once that answer is in
+//! (lockstep, `firmware/boards/qemu-m4/src/bin/spirob.rs`). The bridge answers command *n* no earlier
+//! than *n* ms of wall-clock time after the first, so the board runs at 1 kHz of real time, as the host
+//! expects of a board, whenever QEMU keeps up; simulated time is the image's tick count either way,
+//! and the feedback the controller reads at a tick is the rig's state after the previous tick's
+//! command — the software board's order. QEMU runs with `-icount shift=0,sleep=off`: one instruction
+//! is exactly 1 ns of virtual time and a WFI skips to the next event, so the image's instruction
+//! counts are exact and its idle time costs no wall-clock time.
+//!
+//! Throughput: QEMU's CMSDK UART has a one-byte receive buffer and takes the next byte from the socket
+//! once per main-loop iteration, so a loaded host may deliver fewer than the ~44 000 bytes per second
+//! of two feedback frames per millisecond; the image then runs slower than real time
+//! ([`QemuSpirob::tick_rate`]) and the host may see it as a silent board.
 //! A real GM6020 keeps its own clock; here a stalled image also stalls its motors.
 //!
 //! The cell side plays the image's CAN controller: frames from the bus pass the same acceptance filter
@@ -134,7 +141,7 @@ impl QemuConfig {
             .args(["-display", "none", "-monitor", "none"])
             .args(["-semihosting-config", "enable=on,target=native"]);
         if let Some(shift) = self.icount_shift {
-            p.arg("-icount").arg(format!("shift={shift},sleep=on"));
+            p.arg("-icount").arg(format!("shift={shift},sleep=off"));
         }
         // nodelay: QEMU writes the UART's bytes one at a time; with Nagle on its socket a line would
         // wait for the peer's delayed ACK (tens of ms) after its first byte.
@@ -349,6 +356,12 @@ impl QemuSpirob {
         *self.shared.stats.lock().unwrap_or_else(|p| p.into_inner())
     }
 
+    /// Image ticks (motor commands) per second of wall-clock time since `since`: about 1000 when QEMU
+    /// keeps up with real time.
+    pub fn tick_rate(&self, since: Instant) -> f64 {
+        self.stats().motor_commands as f64 / since.elapsed().as_secs_f64().max(1e-9)
+    }
+
     /// Simulated time of the station (the image's ticks that commanded the motors), s.
     pub fn sim_time_s(&self) -> f64 {
         self.shared
@@ -378,10 +391,20 @@ impl Drop for QemuSpirob {
 
 /// The motor bus: each command frame steps the rig 1 ms and is answered with the feedback frames.
 fn motor_side(mut uart: SlcanSocket, shared: &Shared) {
+    let mut first: Option<Instant> = None;
+    let mut commands: u32 = 0;
     let result = uart.run(&shared.stop, |frame, uart| {
         if Command::decode(&frame).is_none() {
             // Not a GM6020 command: a motor ignores it.
             return Ok(());
+        }
+        // Real time: command n is answered n ms after the first, not before.
+        let t0 = *first.get_or_insert_with(Instant::now);
+        let due = t0 + Duration::from_millis(u64::from(commands));
+        commands = commands.wrapping_add(1);
+        let now = Instant::now();
+        if due > now {
+            std::thread::sleep(due - now);
         }
         let feedback = {
             let mut rig = shared.rig.lock().unwrap_or_else(|p| p.into_inner());

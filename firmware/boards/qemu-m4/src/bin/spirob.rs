@@ -12,7 +12,7 @@
 //! SysTick's pending bit is the 1 kHz tick. The core sleeps in WFI with PRIMASK set (no handler ever
 //! runs): a received byte or the tick wakes it, and the loop polls. Each tick's cost (the control step
 //! and the SLCAN encoding of what it sends) is measured in SysTick counts, converted to instructions
-//! with the boot-time calibration, and printed once a second over semihosting as a `tick-cost:` line.
+//! with the boot-time calibration, and printed every 250 ticks over semihosting as a `tick-cost:` line.
 #![no_std]
 #![no_main]
 
@@ -30,11 +30,14 @@ use cortex_m_semihosting::{debug, hprintln};
 /// the two 1 kHz feedback frames).
 const BAUD: u32 = 921_600;
 
+/// Ticks between two `tick-cost:` lines (a quarter second).
+const REPORT_TICKS: u64 = 250;
 /// Feedback frames the simulated motors answer each command frame with (both GM6020s).
 const FEEDBACK_PER_COMMAND: u32 = 2;
 /// SysTick periods a tick waits for the answer to the previous command before it runs anyway (and
-/// the controller sees the feedback age, as on a real bus).
-const MAX_WAIT_TICKS: u32 = 200;
+/// the controller sees the feedback age, as on a real bus). Under `-icount sleep=off` idle periods
+/// pass in microseconds of wall-clock time, so the bound is large: some seconds of a stalled bridge.
+const MAX_WAIT_TICKS: u32 = 50_000;
 
 #[entry]
 fn main() -> ! {
@@ -86,7 +89,7 @@ fn main() -> ! {
                     .frames_in
                     .wrapping_add(FEEDBACK_PER_COMMAND.wrapping_mul(commands));
                 now_us += 1000;
-                if board.ticks() % 1000 == 0 {
+                if board.ticks() % REPORT_TICKS == 0 {
                     report(&cost, held);
                 }
             }
