@@ -12,7 +12,7 @@
 //! | Wrapping (stage 2) | torque mode, ramped to zero at `wrap_ramp` | holds its length | left current reaches 0 -> Grasping |
 //! | Grasping (stage 3) | current 0 | speed `grasp_speed` | filtered right current > `grasp_current` (or travel limit) -> Holding |
 //! | Holding (stage 4) | holds its length | holds its length | Release |
-//! | Releasing, Retracting | current `hold_current` | speed -`reach_speed` | right cable back at its start -> Packing |
+//! | Releasing, Retracting | speed `reach_speed` (winds the body back up) | current `pretension_current` (follows, taut) | left cable back at its length of the reach's start (or the time a reach takes, twice, plus 1 s) -> Packing |
 //! | Idle, Fault, EmergencyStop | off | off | command / ClearFault / release |
 //!
 //! Faults (each reported with a `fault_report` and leading to the Fault state, motors off): motor
@@ -157,6 +157,8 @@ pub struct SpirobController {
     contact: bool,
     /// Right cable length when the present reach started, m.
     reach_start_m: f32,
+    /// Left cable length pulled in when the reach started: packed again when it is back there, m.
+    pack_left_m: f32,
     /// Left current command while wrapping, A.
     wrap_current_a: f32,
     grasp_filter: LowPass,
@@ -190,6 +192,7 @@ impl SpirobController {
             detector: ContactDetector::new(settings.contact),
             contact: false,
             reach_start_m: 0.0,
+            pack_left_m: 0.0,
             wrap_current_a: 0.0,
             grasp_filter: LowPass::new(settings.contact.cutoff_hz, DT_S),
             over_current_ticks: [0; 2],
@@ -433,12 +436,15 @@ impl SpirobController {
                 self.auto = false;
             }
             S::Packing => {
+                // Packed again: nothing is touched any more.
+                self.contact = false;
                 self.left.set_mode(Mode::Current(s.hold_current_a), &g);
                 self.right
                     .set_mode(Mode::Current(s.pretension_current_a), &g);
             }
             S::Calibrating | S::Reaching => {
                 self.reach_start_m = self.right.cable_m(r);
+                self.pack_left_m = self.left.cable_m(r);
                 self.contact = false;
                 if to == S::Calibrating {
                     self.detector.start_calibration();
@@ -465,8 +471,13 @@ impl SpirobController {
                 self.right.set_mode(Mode::Hold(rr), &g);
             }
             S::Releasing | S::Retracting => {
-                self.left.set_mode(Mode::Current(s.hold_current_a), &g);
-                self.right.set_mode(Mode::Speed(-s.reach_speed_m_s), &g);
+                // The body is wound back up by the left cable; the right one only follows, taut.
+                // (Paying the right cable out instead lets it go slack: the elastic layer uncurls
+                // the body faster than the left holding current curls it, and the next reach starts
+                // by taking up the slack: a current step that looks like contact.)
+                self.left.set_mode(Mode::Speed(s.reach_speed_m_s), &g);
+                self.right
+                    .set_mode(Mode::Current(s.pretension_current_a), &g);
             }
             _ => {}
         }
@@ -593,8 +604,12 @@ impl SpirobController {
                     self.enter(S::Holding);
                 }
             }
-            S::Releasing | S::Retracting if self.right.cable_m(r) <= self.reach_start_m => {
-                self.enter(S::Packing);
+            S::Releasing | S::Retracting => {
+                let reach_ticks = s.reach_travel_m / s.reach_speed_m_s.max(1e-3) / DT_S;
+                let timeout = (2.0 * reach_ticks) as u32 + 1000;
+                if self.left.cable_m(r) >= self.pack_left_m || self.state_ticks > timeout {
+                    self.enter(S::Packing);
+                }
             }
             _ => {}
         }

@@ -550,7 +550,10 @@ impl SpirobBody {
         if !(table_friction.is_finite() && table_friction >= 0.0) {
             return Err(bad("table friction must be finite and non-negative"));
         }
-        let o = self.objects.get_mut(index).ok_or_else(|| bad("no such object"))?;
+        let o = self
+            .objects
+            .get_mut(index)
+            .ok_or_else(|| bad("no such object"))?;
         if let ObjectMount::Fixed = o.spec.mount {
             o.spec.mount = ObjectMount::Free { table_friction };
             o.velocity_m_s = [0.0; 2];

@@ -1,0 +1,158 @@
+//! The SpiRob station end to end in lockstep: the firmware crate's controller, unchanged, on the
+//! simulated GM6020 motors, cables and spiral body, commanded over the (in-memory) cell bus.
+//!
+//! One set of parameters (the defaults of `cell_protocol::params::SPIROB`) for everything here.
+use cell_protocol::msg::{SimCommand, SpirobCommand, SpirobState};
+use cell_sim::boards::spirob::Feather;
+use cell_sim::scenario::spirob::{Lockstep, Run};
+
+fn calibrated() -> Lockstep {
+    let mut c = Lockstep::new(Default::default()).expect("rig");
+    let threshold = c.calibrate().expect("calibration run");
+    let t = threshold.expect("calibration sets a threshold");
+    assert!(
+        (0.05..1.0).contains(&t),
+        "calibrated contact threshold {t} A"
+    );
+    c
+}
+
+fn stages(r: &Run) -> Vec<SpirobState> {
+    r.stages.iter().map(|(s, _)| *s).collect()
+}
+
+/// The paper's range for the 15 deg design (5.6 mm to 108 mm), one set of thresholds: every object
+/// is touched, then detected (never before the first touch), wrapped, grasped and held with force.
+#[test]
+fn grasps_across_the_papers_diameter_range() {
+    let mut c = calibrated();
+    for d_mm in [5.6, 15.0, 30.0, 60.0, 108.0] {
+        c.place(d_mm * 1e-3, 0.1, true).expect("place");
+        let r = c
+            .run_command(
+                SpirobCommand::AutoGrasp,
+                SpirobState::Holding,
+                12_000,
+                300,
+                1.0,
+            )
+            .expect("grasp run");
+        let touch = r
+            .first_touch_s
+            .unwrap_or_else(|| panic!("{d_mm} mm: never touched"));
+        let detect = r
+            .detected_s
+            .unwrap_or_else(|| panic!("{d_mm} mm: contact not detected, stages {r:?}"));
+        assert!(
+            detect >= touch,
+            "{d_mm} mm: contact flagged at {detect:.3} s before the first touch at {touch:.3} s"
+        );
+        assert_eq!(
+            stages(&r),
+            [
+                SpirobState::Reaching,
+                SpirobState::Wrapping,
+                SpirobState::Grasping,
+                SpirobState::Holding
+            ],
+            "{d_mm} mm"
+        );
+        assert_eq!(r.final_state, SpirobState::Holding, "{d_mm} mm");
+        assert!(
+            r.end.touching_units >= 1 && r.end.contact_normal_n > 1.0,
+            "{d_mm} mm: held with {} units, {:.2} N",
+            r.end.touching_units,
+            r.end.contact_normal_n
+        );
+        // Let go and pack for the next object.
+        c.command(SpirobCommand::Release).expect("release");
+        assert!(c.run_until(SpirobState::Packing, 6_000).expect("run"));
+        c.send(cell_protocol::msg::Message::SimControl(
+            SimCommand::ClearObjects,
+        ))
+        .expect("clear");
+    }
+}
+
+/// Feather mode (the paper's Fig. 5A): a light drag on the tip is detected and the robot retracts to
+/// Packing without wrapping. 0.3 N is the lightest drag detected with the default parameters (0.2 N
+/// is not: it stays under the calibrated maximum of the free reach); 0.5 N is used here.
+#[test]
+fn a_feather_is_felt_and_the_robot_retracts() {
+    let mut c = calibrated();
+    // Half way along the tip's path of the calibration reach (a free reach).
+    let path: Vec<[f64; 2]> = c
+        .samples
+        .iter()
+        .filter(|x| x.state == SpirobState::Calibrating)
+        .map(|x| x.truth.tip_m)
+        .collect();
+    let at = path[path.len() / 2];
+    c.samples.clear();
+    c.board.rig.set_feather(Some(Feather {
+        at_m: at,
+        radius_m: 0.01,
+        force_n: 0.5,
+    }));
+    c.command(SpirobCommand::RetractOnContact(true))
+        .expect("feather mode");
+    let r = c
+        .run_command(
+            SpirobCommand::AutoGrasp,
+            SpirobState::Packing,
+            8_000,
+            0,
+            0.0,
+        )
+        .expect("feather run");
+    let s = stages(&r);
+    assert!(r.detected_s.is_some(), "the feather went unnoticed: {s:?}");
+    assert_eq!(
+        s,
+        [
+            SpirobState::Reaching,
+            SpirobState::Retracting,
+            SpirobState::Packing
+        ]
+    );
+    assert!(
+        c.samples.iter().any(|x| x.truth.tip_drag_n > 0.0),
+        "the feather never touched the tip"
+    );
+}
+
+/// Zero false contacts in 200 free reaching runs with sensor noise (the rig's current noise is on;
+/// each run sees fresh noise). Runs on two threads, 100 runs each.
+#[test]
+fn two_hundred_free_reaches_without_a_false_contact() {
+    let worker = |seed: u64| {
+        move || -> Vec<String> {
+            let params = cell_physics::spirob_station::StationParams {
+                seed,
+                ..Default::default()
+            };
+            let mut c = Lockstep::new(params).expect("rig");
+            c.calibrate().expect("calibration").expect("threshold");
+            let mut false_contacts = Vec::new();
+            for run in 0..100 {
+                c.samples.clear();
+                let r = c
+                    .run_command(SpirobCommand::Reach, SpirobState::Packing, 10_000, 0, 0.0)
+                    .expect("free reach");
+                if r.detected_s.is_some() || r.final_state != SpirobState::Packing {
+                    false_contacts.push(format!(
+                        "seed {seed} run {run}: {:?} detected {:?}",
+                        r.stages, r.detected_s
+                    ));
+                    break;
+                }
+            }
+            false_contacts
+        }
+    };
+    let a = std::thread::spawn(worker(1));
+    let b = std::thread::spawn(worker(2));
+    let mut all = a.join().expect("worker 1");
+    all.extend(b.join().expect("worker 2"));
+    assert!(all.is_empty(), "false contacts: {all:#?}");
+}
