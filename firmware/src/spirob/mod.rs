@@ -663,6 +663,9 @@ impl SpirobController {
 }
 
 #[cfg(test)]
+mod strategy_tests;
+
+#[cfg(test)]
 mod tests {
     use super::*;
 
