@@ -11,14 +11,15 @@ use std::time::Instant;
 
 use nalgebra::Point3;
 
-use crate::cloud::{voxel_filter, CloudError, PointCloud};
-use crate::cpd::{register, CpdError, CpdParams, Kernel};
+use crate::camera::Intrinsics;
+use crate::cloud::{CloudError, PointCloud, VoxelGrid};
+use crate::cpd::{CpdError, CpdParams, Kernel, Workspace};
 use crate::grasp::{
     analyse, fit_floor, GraspAnalysis, GraspError, GraspParams, Plane, RansacParams,
 };
 use crate::io::RgbdFrame;
 use crate::model::{surface_grid, GridModel, ModelError};
-use crate::segment::{HsvRange, SegmentError};
+use crate::segment::{HsvClassifier, HsvRange, SegmentError};
 
 /// Errors of the pipeline; each names its stage.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -50,6 +51,12 @@ pub enum DetectError {
     /// A cloud given without colours cannot be segmented.
     #[error("the point cloud has no colours, so the scarlet belt cannot be segmented (give red/green/blue or rgb fields)")]
     NoColors,
+    /// The frame's images do not match its intrinsics, or its depth scale is not a length.
+    #[error("RGB-D frame: {what}")]
+    BadFrame {
+        /// What was wrong.
+        what: String,
+    },
     /// A parameter is out of range.
     #[error("detect: {name} = {value} is outside {domain}")]
     BadParameter {
@@ -153,15 +160,75 @@ pub struct Detection {
     pub timings: Timings,
 }
 
-/// The detector: its model and kernel (built once), and the previous frame's result for tracking.
+/// The detector: its model and kernel (built once), the previous frame's result for tracking, and the
+/// buffers every frame reuses (pixel classes, voxel tables, the registration's workspace), so that a
+/// frame allocates little beyond its result.
 #[derive(Debug, Clone)]
 pub struct Detector {
     params: DetectParams,
     model: GridModel,
     kernel: Kernel,
+    hsv: HsvClassifier,
     previous: Option<(Vec<Point3<f64>>, f64)>,
     /// Whether each detection starts from the previous one (tracking a sequence).
     pub tracking: bool,
+    buffers: Buffers,
+}
+
+/// Per-frame buffers kept between frames.
+#[derive(Debug, Clone, Default)]
+struct Buffers {
+    rays: Rays,
+    belt_raw: Vec<Point3<f64>>,
+    floor_raw: Vec<Point3<f64>>,
+    belt: Vec<Point3<f64>>,
+    floor: Vec<Point3<f64>>,
+    voxels: VoxelGrid,
+    cpd: Workspace,
+}
+
+/// The deprojection factors of a camera's pixel grid: (u - cx) / fx per column and (v - cy) / fy per row,
+/// so that p = z ((u - cx) / fx, (v - cy) / fy, 1) costs two multiplications per pixel.
+#[derive(Debug, Clone, Default)]
+struct Rays {
+    intrinsics: Option<Intrinsics>,
+    x: Vec<f64>,
+    y: Vec<f64>,
+}
+
+impl Rays {
+    fn update(&mut self, k: &Intrinsics) {
+        if self.intrinsics.as_ref() != Some(k) {
+            self.x = (0..k.width).map(|u| (f64::from(u) - k.cx) / k.fx).collect();
+            self.y = (0..k.height).map(|v| (f64::from(v) - k.cy) / k.fy).collect();
+            self.intrinsics = Some(*k);
+        }
+    }
+}
+
+/// Checks that a frame's buffers hold width x height pixels of its intrinsics and that its depth scale is
+/// a length.
+fn check_frame(frame: &RgbdFrame) -> Result<(), DetectError> {
+    let k = frame.camera.intrinsics;
+    let pixels = k.width as usize * k.height as usize;
+    let bad = |what: String| Err(DetectError::BadFrame { what });
+    if frame.depth.depth.len() != pixels || frame.color.rgb.len() != 3 * pixels {
+        return bad(format!(
+            "{} depth values and {} colour bytes for {} x {} intrinsics (expected {pixels} and {})",
+            frame.depth.depth.len(),
+            frame.color.rgb.len(),
+            k.width,
+            k.height,
+            3 * pixels
+        ));
+    }
+    if !(frame.depth_scale_m.is_finite() && frame.depth_scale_m > 0.0) {
+        return bad(format!(
+            "depth_scale_m = {} is not a positive length",
+            frame.depth_scale_m
+        ));
+    }
+    Ok(())
 }
 
 impl Detector {
@@ -185,11 +252,13 @@ impl Detector {
         let model = GridModel::new(params.rows, params.cols, params.length_m, params.width_m)?;
         let kernel = Kernel::new(&model.rest_points(), params.cpd.beta_m, params.cpd.solver)?;
         Ok(Self {
+            hsv: HsvClassifier::new(params.hsv)?,
             params,
             model,
             kernel,
             previous: None,
             tracking: false,
+            buffers: Buffers::default(),
         })
     }
 
@@ -208,32 +277,40 @@ impl Detector {
         self.previous = None;
     }
 
-    /// Detects the belt in an RGB-D frame.
+    /// Detects the belt in an RGB-D frame: per pixel with depth (row by row), the HSV test; belt pixels and
+    /// the floor candidates (every `floor_stride`-th pixel in u and v of the rest) are deprojected,
+    /// p = z ((u - cx) / fx, (v - cy) / fy, 1) in the camera frame, metres. Errors name a frame whose
+    /// buffers do not match its intrinsics.
     pub fn detect_rgbd(&mut self, frame: &RgbdFrame) -> Result<Detection, DetectError> {
         let start = Instant::now();
+        check_frame(frame)?;
         let k = frame.camera.intrinsics;
-        let (w, stride) = (k.width as usize, self.params.floor_stride);
-        let mut belt = Vec::with_capacity(w * k.height as usize / 8);
-        let mut other = Vec::with_capacity(w * k.height as usize / (stride * stride));
-        for (i, &raw) in frame.depth.depth.iter().enumerate() {
-            if raw == 0 {
-                continue;
-            }
-            let (u, v) = (i % w, i / w);
-            let deproject =
-                || k.deproject(u as f64, v as f64, f64::from(raw) * frame.depth_scale_m);
-            let rgb = [
-                frame.color.rgb[3 * i],
-                frame.color.rgb[3 * i + 1],
-                frame.color.rgb[3 * i + 2],
-            ];
-            if self.params.hsv.contains(rgb) {
-                belt.push(deproject());
-            } else if u % stride == 0 && v % stride == 0 {
-                other.push(deproject());
+        let (w, stride, scale) = (k.width as usize, self.params.floor_stride, frame.depth_scale_m);
+        let b = &mut self.buffers;
+        b.rays.update(&k);
+        b.belt_raw.clear();
+        b.floor_raw.clear();
+        let rows = frame.depth.depth.chunks_exact(w);
+        for (v, (depth, rgb)) in rows.zip(frame.color.rgb.chunks_exact(3 * w)).enumerate() {
+            let (ray_y, floor_row) = (b.rays.y[v], v % stride == 0);
+            let pixels = depth.iter().zip(rgb.chunks_exact(3)).zip(&b.rays.x);
+            for (u, ((&raw, c), &ray_x)) in pixels.enumerate() {
+                if raw == 0 {
+                    continue;
+                }
+                let belt = self.hsv.contains([c[0], c[1], c[2]]);
+                if belt || (floor_row && u % stride == 0) {
+                    let z = f64::from(raw) * scale;
+                    let p = Point3::new(z * ray_x, z * ray_y, z);
+                    if belt {
+                        b.belt_raw.push(p);
+                    } else {
+                        b.floor_raw.push(p);
+                    }
+                }
             }
         }
-        self.finish(start, belt, other)
+        self.finish(start)
     }
 
     /// Detects the belt in a coloured point cloud (camera frame: the floor normal is turned towards the
@@ -241,30 +318,32 @@ impl Detector {
     pub fn detect_cloud(&mut self, cloud: &PointCloud) -> Result<Detection, DetectError> {
         let start = Instant::now();
         let colors = cloud.colors.as_ref().ok_or(DetectError::NoColors)?;
-        let (mut belt, mut other) = (Vec::new(), Vec::new());
+        let b = &mut self.buffers;
+        b.belt_raw.clear();
+        b.floor_raw.clear();
         for (p, rgb) in cloud.points_m.iter().zip(colors) {
-            if self.params.hsv.contains(*rgb) {
-                belt.push(*p);
+            if self.hsv.contains(*rgb) {
+                b.belt_raw.push(*p);
             } else {
-                other.push(*p);
+                b.floor_raw.push(*p);
             }
         }
-        self.finish(start, belt, other)
+        self.finish(start)
     }
 
-    fn finish(
-        &mut self,
-        start: Instant,
-        belt: Vec<Point3<f64>>,
-        other: Vec<Point3<f64>>,
-    ) -> Result<Detection, DetectError> {
+    /// Everything after segmentation, on the belt and floor-candidate points in the buffers.
+    fn finish(&mut self, start: Instant) -> Result<Detection, DetectError> {
         let mut t = Timings {
             segment_ms: ms(start),
             ..Timings::default()
         };
         let stage = Instant::now();
-        let belt = voxel_filter(&belt, self.params.leaf_m)?;
-        let other = voxel_filter(&other, 2.0 * self.params.leaf_m)?;
+        let b = &mut self.buffers;
+        b.voxels
+            .filter_into(&b.belt_raw, self.params.leaf_m, &mut b.belt)?;
+        b.voxels
+            .filter_into(&b.floor_raw, 2.0 * self.params.leaf_m, &mut b.floor)?;
+        let (belt, other) = (&b.belt, &b.floor);
         t.voxel_ms = ms(stage);
         if belt.len() < self.params.min_belt_points {
             return Err(DetectError::NoBelt {
@@ -273,16 +352,16 @@ impl Detector {
             });
         }
         let stage = Instant::now();
-        let floor = fit_floor(&other, &self.params.ransac, &Point3::origin())?;
+        let floor = fit_floor(other, &self.params.ransac, &Point3::origin())?;
         t.floor_ms = ms(stage);
 
         let stage = Instant::now();
         let warm = self.tracking && self.previous.is_some();
         let (initial, sigma2_init) = match (&self.previous, self.tracking) {
             (Some((prev, prev_s2)), true) => {
-                (prev.clone(), Some(warm_sigma2(prev, &belt, *prev_s2)))
+                (prev.clone(), Some(warm_sigma2(prev, belt, *prev_s2)))
             }
-            _ => (self.model.init_pca(&belt)?, None),
+            _ => (self.model.init_pca(belt)?, None),
         };
         t.init_ms = ms(stage);
         let stage = Instant::now();
@@ -290,7 +369,7 @@ impl Detector {
             sigma2_init_m2: sigma2_init,
             ..self.params.cpd
         };
-        let reg = register(&initial, &belt, &self.kernel, &cpd_params)?;
+        let reg = b.cpd.register(&initial, belt, &self.kernel, &cpd_params)?;
         t.cpd_ms = ms(stage);
 
         let stage = Instant::now();
@@ -310,7 +389,7 @@ impl Detector {
             surface_camera: surface,
             floor_camera: floor,
             analysis,
-            belt_points_camera: belt,
+            belt_points_camera: belt.clone(),
             floor_points: other.len(),
             cpd_iterations: reg.iterations,
             cpd_sigma2_m2: reg.sigma2_m2,

@@ -125,6 +125,54 @@ impl HsvRange {
     }
 }
 
+/// An [`HsvRange`] prepared for classifying many pixels: its value and saturation bounds as integer
+/// thresholds on the channels (V >= v_min <=> max >= ceil(255 v_min); S >= s_min <=> max - min >=
+/// the smallest integer d with d >= s_min max, tabulated for each max), so that the grey and dark pixels,
+/// most of a frame, are rejected with two integer comparisons; the rest go through
+/// [`HsvRange::contains`]. It decides exactly as [`HsvRange::contains`] (checked for every 8-bit colour in
+/// the tests).
+#[derive(Debug, Clone, PartialEq)]
+pub struct HsvClassifier {
+    range: HsvRange,
+    max_min: u16,
+    delta_min: [u16; 256],
+}
+
+impl HsvClassifier {
+    /// Prepares a (validated) range.
+    pub fn new(range: HsvRange) -> Result<Self, SegmentError> {
+        range.validate()?;
+        // The same floating-point expressions as in `HsvRange::contains`, solved for the integer bound.
+        let max_min = (0..=255u16)
+            .find(|&m| f64::from(m) >= range.value_min * 255.0)
+            .unwrap_or(256);
+        let delta_min = std::array::from_fn(|max| {
+            (0..=255u16)
+                .find(|&d| f64::from(d) >= range.saturation_min * max as f64)
+                .unwrap_or(256)
+        });
+        Ok(Self {
+            range,
+            max_min,
+            delta_min,
+        })
+    }
+
+    /// The range.
+    pub fn range(&self) -> &HsvRange {
+        &self.range
+    }
+
+    /// Whether a colour is in the box (exactly [`HsvRange::contains`]).
+    pub fn contains(&self, rgb: [u8; 3]) -> bool {
+        let max = rgb[0].max(rgb[1]).max(rgb[2]);
+        let min = rgb[0].min(rgb[1]).min(rgb[2]);
+        u16::from(max) >= self.max_min
+            && u16::from(max - min) >= self.delta_min[usize::from(max)]
+            && self.range.contains(rgb)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -199,6 +247,35 @@ mod tests {
             ..HsvRange::scarlet()
         };
         assert!(r.validate().is_err());
+    }
+
+    #[test]
+    fn classifier_decides_as_the_range_for_every_colour() {
+        let ranges = [
+            HsvRange::scarlet(),
+            HsvRange {
+                hue_min_deg: 90.0,
+                hue_max_deg: 150.0,
+                saturation_min: 0.3333,
+                value_min: 0.5,
+            },
+        ];
+        for range in ranges {
+            let fast = HsvClassifier::new(range).unwrap();
+            let mut inside = 0usize;
+            for c in 0..1u32 << 24 {
+                let rgb = [(c >> 16) as u8, (c >> 8) as u8, c as u8];
+                let want = range.contains(rgb);
+                assert_eq!(fast.contains(rgb), want, "{rgb:?} in {range:?}");
+                inside += usize::from(want);
+            }
+            assert!(inside > 10_000, "{range:?} holds only {inside} colours");
+        }
+        assert!(HsvClassifier::new(HsvRange {
+            value_min: 2.0,
+            ..HsvRange::scarlet()
+        })
+        .is_err());
     }
 
     proptest! {

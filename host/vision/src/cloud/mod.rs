@@ -10,7 +10,7 @@ use nalgebra::Point3;
 
 pub use pcd::{read_pcd, write_pcd};
 pub use ply::{read_ply, write_ply};
-pub use voxel::{voxel_filter, voxel_filter_colored};
+pub use voxel::{voxel_filter, voxel_filter_colored, VoxelGrid};
 
 /// A point cloud in metres, in one frame (the camera frame unless said otherwise), with optional
 /// per-point 8-bit RGB colour.

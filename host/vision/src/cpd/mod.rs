@@ -13,11 +13,17 @@
 //! Units are metres throughout (no normalisation, as in pycpd): beta in metres, s2 in m^2. The iteration
 //! stops when the relative change of s2 falls below `tolerance`, or after `max_iterations`.
 
+mod estep;
 mod kernel;
+mod linalg;
+mod mstep;
 
-use nalgebra::{DMatrix, Point3, Vector3};
+use nalgebra::{Point3, Vector3};
 
+use estep::{e_step, Posterior, Scratch, Soa};
 pub use kernel::{Kernel, Solver};
+use linalg::dot;
+use mstep::{m_step, MStepScratch};
 
 /// Errors of the registration.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -147,214 +153,145 @@ pub struct CpdResult {
 
 /// Smallest s2 the iteration keeps (m^2): (0.1 mm)^2, below any sensor's noise.
 const SIGMA2_FLOOR_M2: f64 = 1e-8;
-/// E-step terms with (|x - t|^2 - min_k |x - t_k|^2) / 2 s2 above this are dropped: exp(-20) = 2e-9 of
-/// the largest term, which moves no posterior by more than M 2e-9 (2.5e-7 for M = 120).
-const EXP_CUTOFF: f64 = 20.0;
-/// P1 below this is treated as a node that owns no data.
-const P1_FLOOR: f64 = 1e-12;
 
-/// Sufficient statistics of the E-step.
-struct Posterior {
-    p1: Vec<f64>,
-    pt1: Vec<f64>,
-    px: Vec<Vector3<f64>>,
-    np: f64,
+/// The buffers of a registration: the centred data and model, the E-step's sufficient statistics and
+/// scratch, the M-step's system. Keep one per tracker and pass it to every frame's [`Workspace::register`]:
+/// once the sizes have been seen, neither an iteration nor a frame allocates (except the returned points).
+#[derive(Debug, Clone, Default)]
+pub struct Workspace {
+    x: Vec<[f64; 3]>,
+    x_norm2: Vec<f64>,
+    y: Soa,
+    t: Soa,
+    gw: Soa,
+    post: Posterior,
+    e_scratch: Scratch,
+    m_scratch: MStepScratch,
 }
 
-/// E-step (see the module doc), computed point by point in data order. Each data point's terms are
-/// scaled by exp(d2_min / 2 s2) so that none underflows; terms below exp(-`EXP_CUTOFF`) of the largest
-/// are skipped.
-fn e_step(
-    x: &[Vector3<f64>],
-    t: &[Vector3<f64>],
-    sigma2: f64,
-    w: f64,
-    scratch: &mut [f64],
-) -> Posterior {
-    let (m, n) = (t.len(), x.len());
-    let c = (2.0 * std::f64::consts::PI * sigma2).powf(1.5) * w / (1.0 - w) * m as f64 / n as f64;
-    let inv_2s2 = 1.0 / (2.0 * sigma2);
-    let mut post = Posterior {
-        p1: vec![0.0; m],
-        pt1: vec![0.0; n],
-        px: vec![Vector3::zeros(); m],
-        np: 0.0,
-    };
-    for (ni, xn) in x.iter().enumerate() {
-        let mut d2_min = f64::INFINITY;
-        for (s, tm) in scratch.iter_mut().zip(t) {
-            *s = (xn - tm).norm_squared();
-            d2_min = d2_min.min(*s);
+impl Workspace {
+    /// Registers the model `initial` (Y, M points) onto `data` (X, N points) by non-rigid CPD with the
+    /// kernel built over the model's rest shape (the EM loop of the module doc). Frames: both sets in the
+    /// same frame, metres; the result is in it too.
+    pub fn register(
+        &mut self,
+        initial: &[Point3<f64>],
+        data: &[Point3<f64>],
+        kernel: &Kernel,
+        params: &CpdParams,
+    ) -> Result<CpdResult, CpdError> {
+        params.validate()?;
+        if data.is_empty() {
+            return Err(CpdError::EmptyData);
         }
-        let mut den = 0.0;
-        for s in scratch.iter_mut() {
-            let e = (*s - d2_min) * inv_2s2;
-            *s = if e > EXP_CUTOFF { 0.0 } else { (-e).exp() };
-            den += *s;
+        if initial.is_empty() {
+            return Err(CpdError::EmptyModel);
         }
-        // c exp(d2_min / 2 s2): the outlier term on the same scale; infinite means "an outlier".
-        den += c * (d2_min * inv_2s2).exp();
-        if !den.is_finite() {
-            continue;
+        if initial.len() != kernel.len() {
+            return Err(CpdError::SizeMismatch {
+                model: initial.len(),
+                kernel: kernel.len(),
+            });
         }
-        let inv_den = 1.0 / den;
-        let mut sum = 0.0;
-        for (mi, &s) in scratch.iter().enumerate() {
-            if s > 0.0 {
-                let p = s * inv_den;
-                post.p1[mi] += p;
-                post.px[mi] += p * xn;
-                sum += p;
+        for (set, pts) in [("data", data), ("model", initial)] {
+            if let Some(index) = pts
+                .iter()
+                .position(|p| !p.coords.iter().all(|c| c.is_finite()))
+            {
+                return Err(CpdError::NonFinite { set, index });
             }
         }
-        post.pt1[ni] = sum;
-        post.np += sum;
-    }
-    post
-}
-
-/// M-step for W (see the module doc). Dense: the symmetric form (G + lambda s2 diag(P1)^-1) W =
-/// diag(P1)^-1 P X - Y, equivalent for P1 > 0, by Cholesky; a node owning no data gets the right-hand side
-/// 0 (its row of the original system reads lambda s2 w_m = 0). Low rank: the Woodbury identity
-/// W = (1 / lambda s2) [R - diag(P1) Q (lambda s2 Lambda^-1 + Q^T diag(P1) Q)^-1 Q^T R],
-/// with R = P X - diag(P1) Y. Returns G W.
-fn m_step(
-    kernel: &Kernel,
-    y: &[Vector3<f64>],
-    post: &Posterior,
-    lambda_sigma2: f64,
-    iteration: usize,
-) -> Result<DMatrix<f64>, CpdError> {
-    let m = y.len();
-    match &kernel.low_rank {
-        None => {
-            let mut a = kernel.g.clone();
-            let mut rhs = DMatrix::zeros(m, 3);
-            for i in 0..m {
-                let p1 = post.p1[i].max(P1_FLOOR);
-                a[(i, i)] += lambda_sigma2 / p1;
-                if post.p1[i] > P1_FLOOR {
-                    let r = post.px[i] / post.p1[i] - y[i];
-                    rhs.row_mut(i).copy_from(&r.transpose());
+        // Work about the data's centroid so that s2 is not the small difference of large sums.
+        let centre = data.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / data.len() as f64;
+        let centred = |p: &Point3<f64>| (p.coords - centre).into();
+        self.x.clear();
+        self.x.extend(data.iter().map(centred));
+        self.x_norm2.clear();
+        self.x_norm2
+            .extend(self.x.iter().map(|v| v[0] * v[0] + v[1] * v[1] + v[2] * v[2]));
+        self.y.assign(initial.iter().map(centred));
+        self.t.clone_from(&self.y);
+        let (m, n) = (initial.len(), data.len());
+        let mut sigma2 = match params.sigma2_init_m2 {
+            Some(s2) => s2,
+            None => {
+                // (1 / DMN) sum_mn |x_n - y_m|^2 = (1/D) (mean |x|^2 + mean |y|^2 - 2 mean x . mean y).
+                let mean_x2 = self.x_norm2.iter().sum::<f64>() / n as f64;
+                let (mut mean_y2, mut dot_means) = (0.0, 0.0);
+                for d in 0..3 {
+                    let yd = &self.y.c[d];
+                    mean_y2 += yd.iter().map(|v| v * v).sum::<f64>() / m as f64;
+                    let mx = self.x.iter().map(|v| v[d]).sum::<f64>() / n as f64;
+                    dot_means += mx * yd.iter().sum::<f64>() / m as f64;
                 }
+                ((mean_x2 + mean_y2 - 2.0 * dot_means) / 3.0).max(SIGMA2_FLOOR_M2)
             }
-            let chol = a.cholesky().ok_or(CpdError::Singular { iteration })?;
-            let w = chol.solve(&rhs);
-            Ok(&kernel.g * w)
+        };
+        let mut iterations = 0;
+        let mut converged = false;
+        while iterations < params.max_iterations {
+            iterations += 1;
+            let post = &mut self.post;
+            e_step(
+                &self.x,
+                &self.t,
+                sigma2,
+                params.outlier_weight,
+                post,
+                &mut self.e_scratch,
+            );
+            if post.np <= 0.0 {
+                // Every data point is an outlier to the model: nothing to pull on.
+                break;
+            }
+            m_step(
+                kernel,
+                &self.y,
+                post,
+                params.lambda * sigma2,
+                iterations,
+                &mut self.m_scratch,
+                &mut self.gw,
+            )?;
+            // T = Y + G W, and the s2 update of the module doc.
+            let sum_xx: f64 = post.pt1.iter().zip(&self.x_norm2).map(|(p, x2)| p * x2).sum();
+            let (mut sum_xt, mut sum_tt) = (0.0, 0.0);
+            for d in 0..3 {
+                let (td, yd, gwd) = (&mut self.t.c[d], &self.y.c[d], &self.gw.c[d]);
+                for (ti, (yi, gi)) in td.iter_mut().zip(yd.iter().zip(gwd)) {
+                    *ti = yi + gi;
+                }
+                sum_xt += dot(&post.px.c[d], td);
+                sum_tt += post.p1.iter().zip(td.iter()).map(|(p, t)| p * t * t).sum::<f64>();
+            }
+            let old = sigma2;
+            sigma2 = ((sum_xx - 2.0 * sum_xt + sum_tt) / (post.np * 3.0))
+                .abs()
+                .max(SIGMA2_FLOOR_M2);
+            if ((old - sigma2) / old).abs() < params.tolerance || sigma2 <= SIGMA2_FLOOR_M2 {
+                converged = true;
+                break;
+            }
         }
-        Some((q, lambda)) => {
-            let k = q.ncols();
-            let mut r = DMatrix::zeros(m, 3);
-            for (i, yi) in y.iter().enumerate() {
-                let ri = post.px[i] - post.p1[i] * yi;
-                r.row_mut(i).copy_from(&ri.transpose());
-            }
-            // dq = diag(P1) Q.
-            let mut dq = q.clone();
-            for i in 0..m {
-                dq.row_mut(i).scale_mut(post.p1[i]);
-            }
-            let mut inner = q.transpose() * &dq;
-            for j in 0..k {
-                inner[(j, j)] += lambda_sigma2 / lambda[j];
-            }
-            let chol = inner.cholesky().ok_or(CpdError::Singular { iteration })?;
-            let qt_r = q.transpose() * &r;
-            let w = (r - dq * chol.solve(&qt_r)) / lambda_sigma2;
-            // G W ~ Q Lambda Q^T W.
-            let mut qt_w = q.transpose() * w;
-            for j in 0..k {
-                qt_w.row_mut(j).scale_mut(lambda[j]);
-            }
-            Ok(q * qt_w)
-        }
+        Ok(CpdResult {
+            points: (0..m)
+                .map(|i| Point3::from(Vector3::from(self.t.get(i)) + centre))
+                .collect(),
+            sigma2_m2: sigma2,
+            iterations,
+            converged,
+        })
     }
 }
 
-/// Registers the model `initial` (Y, M points) onto `data` (X, N points) by non-rigid CPD with the kernel
-/// built over the model's rest shape. Frames: both sets in the same frame, metres; the result is in it too.
+/// [`Workspace::register`] with fresh buffers: for one-off registrations (a tracker keeps a workspace).
 pub fn register(
     initial: &[Point3<f64>],
     data: &[Point3<f64>],
     kernel: &Kernel,
     params: &CpdParams,
 ) -> Result<CpdResult, CpdError> {
-    params.validate()?;
-    if data.is_empty() {
-        return Err(CpdError::EmptyData);
-    }
-    if initial.is_empty() {
-        return Err(CpdError::EmptyModel);
-    }
-    if initial.len() != kernel.len() {
-        return Err(CpdError::SizeMismatch {
-            model: initial.len(),
-            kernel: kernel.len(),
-        });
-    }
-    for (set, pts) in [("data", data), ("model", initial)] {
-        if let Some(index) = pts
-            .iter()
-            .position(|p| !p.coords.iter().all(|c| c.is_finite()))
-        {
-            return Err(CpdError::NonFinite { set, index });
-        }
-    }
-    // Work about the data's centroid so that s2 is not the small difference of large sums.
-    let centre = data.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / data.len() as f64;
-    let x: Vec<Vector3<f64>> = data.iter().map(|p| p.coords - centre).collect();
-    let y: Vec<Vector3<f64>> = initial.iter().map(|p| p.coords - centre).collect();
-    let (m, n) = (y.len(), x.len());
-    let mut t = y.clone();
-    let mut sigma2 = match params.sigma2_init_m2 {
-        Some(s2) => s2,
-        None => {
-            // (1 / DMN) sum_mn |x_n - y_m|^2 = (1/D) (mean |x|^2 + mean |y|^2 - 2 mean x . mean y).
-            let mean_x2 = x.iter().map(|v| v.norm_squared()).sum::<f64>() / n as f64;
-            let mean_y2 = y.iter().map(|v| v.norm_squared()).sum::<f64>() / m as f64;
-            let my = y.iter().fold(Vector3::zeros(), |a, v| a + v) / m as f64;
-            let mx = x.iter().fold(Vector3::zeros(), |a, v| a + v) / n as f64;
-            ((mean_x2 + mean_y2 - 2.0 * mx.dot(&my)) / 3.0).max(SIGMA2_FLOOR_M2)
-        }
-    };
-    let x_norm2: Vec<f64> = x.iter().map(|v| v.norm_squared()).collect();
-    let mut scratch = vec![0.0; m];
-    let mut iterations = 0;
-    let mut converged = false;
-    while iterations < params.max_iterations {
-        iterations += 1;
-        let post = e_step(&x, &t, sigma2, params.outlier_weight, &mut scratch);
-        if post.np <= 0.0 {
-            // Every data point is an outlier to the model: nothing to pull on.
-            break;
-        }
-        let gw = m_step(kernel, &y, &post, params.lambda * sigma2, iterations)?;
-        for (i, ti) in t.iter_mut().enumerate() {
-            *ti = y[i] + Vector3::new(gw[(i, 0)], gw[(i, 1)], gw[(i, 2)]);
-        }
-        let sum_xx: f64 = post.pt1.iter().zip(&x_norm2).map(|(p, x2)| p * x2).sum();
-        let sum_xt: f64 = post.px.iter().zip(&t).map(|(px, ti)| px.dot(ti)).sum();
-        let sum_tt: f64 = post
-            .p1
-            .iter()
-            .zip(&t)
-            .map(|(p, ti)| p * ti.norm_squared())
-            .sum();
-        let old = sigma2;
-        sigma2 = ((sum_xx - 2.0 * sum_xt + sum_tt) / (post.np * 3.0))
-            .abs()
-            .max(SIGMA2_FLOOR_M2);
-        if ((old - sigma2) / old).abs() < params.tolerance || sigma2 <= SIGMA2_FLOOR_M2 {
-            converged = true;
-            break;
-        }
-    }
-    Ok(CpdResult {
-        points: t.iter().map(|v| Point3::from(v + centre)).collect(),
-        sigma2_m2: sigma2,
-        iterations,
-        converged,
-    })
+    Workspace::default().register(initial, data, kernel, params)
 }
 
 #[cfg(test)]

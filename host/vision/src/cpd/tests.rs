@@ -1,7 +1,7 @@
 use super::*;
 use crate::model::GridModel;
 use approx::assert_relative_eq;
-use nalgebra::Vector3;
+use nalgebra::{DMatrix, Vector3};
 
 /// A smooth bend of the flat belt: lift z = A sin(pi s / L) cos(t / W) and a small in-plane shear.
 fn deform(p: &Point3<f64>, amp_m: f64) -> Point3<f64> {
@@ -33,6 +33,20 @@ fn placed(model: &GridModel) -> Vec<Point3<f64>> {
         .iter()
         .map(|p| p + Vector3::new(0.0, 0.0, 1.5))
         .collect()
+}
+
+/// The E-step of the workspace on plain vectors.
+fn posterior(x: &[Vector3<f64>], t: &[Vector3<f64>], s2: f64, w: f64) -> Posterior {
+    let xs: Vec<[f64; 3]> = x.iter().map(|v| (*v).into()).collect();
+    let mut ts = Soa::default();
+    ts.assign(t.iter().map(|v| (*v).into()));
+    let mut post = Posterior::default();
+    e_step(&xs, &ts, s2, w, &mut post, &mut Scratch::default());
+    post
+}
+
+fn px(post: &Posterior, m: usize) -> Vector3<f64> {
+    Vector3::from(post.px.get(m))
 }
 
 fn nearest(p: &Point3<f64>, set: &[Point3<f64>]) -> f64 {
@@ -97,8 +111,7 @@ fn e_step_matches_the_full_posterior_matrix() {
         .map(|p| p.coords - Vector3::new(0.0, 0.0, 1.5))
         .collect();
     let (s2, w) = (0.004, 0.2);
-    let mut scratch = vec![0.0; t.len()];
-    let post = e_step(&x, &t, s2, w, &mut scratch);
+    let post = posterior(&x, &t, s2, w);
     let c = (2.0 * std::f64::consts::PI * s2).powf(1.5) * w / (1.0 - w) * t.len() as f64
         / x.len() as f64;
     let mut p1 = vec![0.0; t.len()];
@@ -132,8 +145,7 @@ fn m_step_forms_solve_the_papers_system() {
         .iter()
         .map(|p| p.coords - Vector3::new(0.0, 0.0, 1.5))
         .collect();
-    let mut scratch = vec![0.0; y.len()];
-    let post = e_step(&x, &y, 0.003, 0.1, &mut scratch);
+    let post = posterior(&x, &y, 0.003, 0.1);
     let ls2 = 2.0 * 0.003;
     let dense = Kernel::new(&model.rest_points(), 0.25, Solver::Dense).unwrap();
     let m = y.len();
@@ -142,15 +154,20 @@ fn m_step_forms_solve_the_papers_system() {
     for i in 0..m {
         a.row_mut(i).scale_mut(post.p1[i]);
         a[(i, i)] += ls2;
-        let r = post.px[i] - post.p1[i] * y[i];
+        let r = px(&post, i) - post.p1[i] * y[i];
         rhs.row_mut(i).copy_from(&r.transpose());
     }
     let gw_direct = &dense.g * a.lu().solve(&rhs).unwrap();
-    let gw_dense = m_step(&dense, &y, &post, ls2, 1).unwrap();
-    assert_relative_eq!(gw_dense, gw_direct, epsilon = 1e-9);
+    let mut ys = Soa::default();
+    ys.assign(y.iter().map(|v| (*v).into()));
+    let gw = |kernel: &Kernel| {
+        let mut out = Soa::default();
+        m_step(kernel, &ys, &post, ls2, 1, &mut MStepScratch::default(), &mut out).unwrap();
+        DMatrix::from_fn(m, 3, |i, d| out.c[d][i])
+    };
+    assert_relative_eq!(gw(&dense), gw_direct, epsilon = 1e-9);
     let full_rank = Kernel::new(&model.rest_points(), 0.25, Solver::LowRank { rank: m }).unwrap();
-    let gw_low = m_step(&full_rank, &y, &post, ls2, 1).unwrap();
-    assert_relative_eq!(gw_low, gw_direct, epsilon = 1e-7);
+    assert_relative_eq!(gw(&full_rank), gw_direct, epsilon = 1e-7);
 }
 
 #[test]
@@ -164,15 +181,18 @@ fn sigma2_update_is_the_weighted_mean_square_residual() {
         .map(|p| p.coords - Vector3::new(0.0, 0.0, 1.5))
         .collect();
     let s2 = 0.01;
-    let mut scratch = vec![0.0; t.len()];
-    let post = e_step(&x, &t, s2, 0.1, &mut scratch);
+    let post = posterior(&x, &t, s2, 0.1);
     let sum_xx: f64 = post
         .pt1
         .iter()
         .zip(&x)
         .map(|(p, xn)| p * xn.norm_squared())
         .sum();
-    let sum_xt: f64 = post.px.iter().zip(&t).map(|(px, tm)| px.dot(tm)).sum();
+    let sum_xt: f64 = t
+        .iter()
+        .enumerate()
+        .map(|(m, tm)| px(&post, m).dot(tm))
+        .sum();
     let sum_tt: f64 = post
         .p1
         .iter()

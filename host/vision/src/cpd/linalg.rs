@@ -1,0 +1,150 @@
+//! The few dense kernels the M-step needs, on flat row-major buffers that the iteration reuses.
+//!
+//! Written here rather than taken from nalgebra because of a measurement: for the 120 x 120 M-step system,
+//! `DMatrix::cholesky` costs 1.16 M instructions per factorisation (callgrind, `frame_profile cpd 20 6`), a
+//! quarter of a whole CPD iteration, and allocates; [`cholesky_in_place`] costs XXX M and allocates
+//! nothing. The dot products keep four partial sums so that the compiler can use SIMD lanes (it may not
+//! reorder one floating-point sum by itself).
+
+use nalgebra::{DMatrixView, DMatrixViewMut};
+
+/// sum_i a_i b_i over the common length, with four partial sums.
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    let mut acc = [0.0; 4];
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let mut sum = (acc[0] + acc[2]) + (acc[1] + acc[3]);
+    for (x, y) in ra.iter().zip(rb) {
+        sum += x * y;
+    }
+    sum
+}
+
+/// y <- y + alpha x over the common length.
+pub(crate) fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += alpha * xi;
+    }
+}
+
+/// Width of the column blocks of [`cholesky_in_place`].
+const BLOCK: usize = 16;
+
+/// Cholesky factorisation A = L L^T of a symmetric positive-definite n x n matrix, blocked right-looking:
+/// for each block of `BLOCK` columns, the panel (the block's columns, from the diagonal down) is factored
+/// column by column (L_jj = sqrt(a_jj), L_ij = a_ij / L_jj after the updates a_ij -= L_il L_jl from the
+/// block's earlier columns l), then the trailing matrix is updated, A22 -= L21 L21^T, by one matrix product
+/// (nalgebra's `gemm`, which hands it to `matrixmultiply` and its run-time-selected SIMD kernels).
+///
+/// `a` is column-major (for a symmetric matrix, also row-major); its lower triangle is overwritten by L
+/// (the upper triangle is left undefined). Returns `false`, with `a` partly overwritten, when a pivot is
+/// not positive (A is not positive definite to working precision).
+pub(crate) fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
+    debug_assert_eq!(a.len(), n * n);
+    for k0 in (0..n).step_by(BLOCK) {
+        let k1 = (k0 + BLOCK).min(n);
+        let (panel, trailing) = a[k0 * n..].split_at_mut((k1 - k0) * n);
+        for j in k0..k1 {
+            let (done, rest) = panel.split_at_mut((j - k0) * n);
+            let col_j = &mut rest[..n];
+            for l in k0..j {
+                let col_l = &done[(l - k0) * n..(l - k0 + 1) * n];
+                axpy(-col_l[j], &col_l[j..], &mut col_j[j..]);
+            }
+            let pivot = col_j[j];
+            if !(pivot > 0.0 && pivot.is_finite()) {
+                return false;
+            }
+            let d = pivot.sqrt();
+            col_j[j] = d;
+            col_j[j + 1..].iter_mut().for_each(|v| *v /= d);
+        }
+        let h = n - k1;
+        if h > 0 {
+            // L21 (rows k1.., the block's columns) and the trailing A22 (rows and columns k1..).
+            let l21 = DMatrixView::from_slice_with_strides(&panel[k1..], h, k1 - k0, 1, n);
+            let l21t = DMatrixView::from_slice_with_strides(&panel[k1..], k1 - k0, h, n, 1);
+            let mut a22 = DMatrixViewMut::from_slice_with_strides_mut(&mut trailing[k1..], h, h, 1, n);
+            a22.gemm(-1.0, &l21, &l21t, 1.0);
+        }
+    }
+    true
+}
+
+/// Solves L L^T z = b in place (`b` becomes z) with the column-major factor of [`cholesky_in_place`]:
+/// forward substitution L y = b by column updates, then back substitution L^T z = y by column dot
+/// products (both read L by contiguous columns).
+pub(crate) fn cholesky_solve_in_place(l: &[f64], n: usize, b: &mut [f64]) {
+    debug_assert!(l.len() == n * n && b.len() == n);
+    for j in 0..n {
+        let col = &l[j * n..(j + 1) * n];
+        b[j] /= col[j];
+        let yj = b[j];
+        axpy(-yj, &col[j + 1..], &mut b[j + 1..]);
+    }
+    for i in (0..n).rev() {
+        let col = &l[i * n..(i + 1) * n];
+        b[i] = (b[i] - dot(&col[i + 1..], &b[i + 1..])) / col[i];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use nalgebra::{DMatrix, DVector};
+    use proptest::prelude::*;
+
+    /// A random symmetric positive-definite matrix B B^T + eps I, row-major.
+    fn spd(n: usize, entries: &[f64], eps: f64) -> DMatrix<f64> {
+        let b = DMatrix::from_fn(n, n, |i, j| entries[(i * n + j) % entries.len()]);
+        &b * b.transpose() + DMatrix::identity(n, n) * eps
+    }
+
+    #[test]
+    fn dot_and_axpy_match_the_plain_sums() {
+        let a: Vec<f64> = (0..11).map(|i| 0.3 * i as f64 - 1.0).collect();
+        let b: Vec<f64> = (0..13).map(|i| (i as f64).sin()).collect();
+        let plain: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+        assert_relative_eq!(dot(&a, &b), plain, epsilon = 1e-14);
+        let mut y = b.clone();
+        axpy(2.0, &a, &mut y);
+        assert_relative_eq!(y[10], b[10] + 2.0 * a[10]);
+        assert_eq!((y[11], y[12]), (b[11], b[12]));
+    }
+
+    #[test]
+    fn an_indefinite_matrix_is_refused() {
+        let mut a = vec![1.0, 2.0, 2.0, 1.0];
+        assert!(!cholesky_in_place(&mut a, 2));
+        let mut nan = vec![f64::NAN];
+        assert!(!cholesky_in_place(&mut nan, 1));
+    }
+
+    proptest! {
+        /// L L^T reproduces A, L agrees with nalgebra's factor, and the solve inverts A.
+        #[test]
+        fn factor_and_solve_agree_with_nalgebra(n in 1usize..70,
+                                                entries in proptest::collection::vec(-1.0..1.0f64, 7..50),
+                                                rhs in proptest::collection::vec(-1.0..1.0f64, 70)) {
+            let a = spd(n, &entries, 0.1);
+            let mut flat = a.as_slice().to_vec();
+            prop_assert!(cholesky_in_place(&mut flat, n));
+            let l = DMatrix::from_fn(n, n, |i, j| if j <= i { flat[i + j * n] } else { 0.0 });
+            assert_relative_eq!(&l * l.transpose(), a, epsilon = 1e-10, max_relative = 1e-10);
+            let reference = a.clone().cholesky().expect("SPD").l();
+            assert_relative_eq!(l, reference, epsilon = 1e-10, max_relative = 1e-10);
+            let mut z = rhs[..n].to_vec();
+            cholesky_solve_in_place(&flat, n, &mut z);
+            let back = &a * DVector::from_column_slice(&z);
+            assert_relative_eq!(back, DVector::from_column_slice(&rhs[..n]), epsilon = 1e-8);
+        }
+    }
+}
