@@ -50,12 +50,7 @@ fn main() -> anyhow::Result<()> {
             ..Default::default()
         })?;
         c.calibrate()?;
-        let path: Vec<[f64; 2]> = c
-            .samples
-            .iter()
-            .filter(|x| x.state == SpirobState::Calibrating)
-            .map(|x| x.truth.tip_m)
-            .collect();
+        let path = c.calibration_tip_path_m();
         for d_mm in [5.6, 10.0, 15.0, 30.0, 60.0, 108.0] {
             c.place(d_mm * 1e-3, 0.1, true)?;
             let r = match c.run_command(

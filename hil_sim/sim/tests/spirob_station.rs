@@ -81,12 +81,7 @@ fn grasps_across_the_papers_diameter_range() {
 fn a_feather_is_felt_and_the_robot_retracts() {
     let mut c = calibrated();
     // Half way along the tip's path of the calibration reach (a free reach).
-    let path: Vec<[f64; 2]> = c
-        .samples
-        .iter()
-        .filter(|x| x.state == SpirobState::Calibrating)
-        .map(|x| x.truth.tip_m)
-        .collect();
+    let path = c.calibration_tip_path_m();
     let at = path[path.len() / 2];
     c.samples.clear();
     c.board.rig.set_feather(Some(Feather {

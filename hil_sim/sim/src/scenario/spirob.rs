@@ -209,6 +209,16 @@ impl Lockstep {
         Ok(self.board.controller.contact_threshold_a())
     }
 
+    /// The tip's path during the recorded calibration reach (a free reach), base frame, m: where a
+    /// feather or anything the tip should meet goes.
+    pub fn calibration_tip_path_m(&self) -> Vec<[f64; 2]> {
+        self.samples
+            .iter()
+            .filter(|x| x.state == SpirobState::Calibrating)
+            .map(|x| x.truth.tip_m)
+            .collect()
+    }
+
     /// Places an object (fixed) of `diameter_m` and lets the body settle packed.
     pub fn place(&mut self, diameter_m: f64, mass_kg: f64, fixed: bool) -> Result<(), RigError> {
         self.send(Message::SimControl(SimCommand::PlaceObject {
