@@ -396,7 +396,11 @@ fn tick_cost(route: &str) -> Result<()> {
     let out = Command::new("cargo")
         .current_dir(root())
         .args(["test", "-p", "cell-sim", "--test", "qemu_spirob", "--"])
-        .args(["qemu_board_tick_cost_while_calibrating", "--ignored", "--nocapture"])
+        .args([
+            "qemu_board_tick_cost_while_calibrating",
+            "--ignored",
+            "--nocapture",
+        ])
         .output()
         .map_err(|e| format!("cannot run cargo test: {e}"))?;
     let text = String::from_utf8_lossy(&out.stdout);

@@ -222,13 +222,7 @@ fn leds_show_the_state() {
         green: false,
         red: false,
     };
-    assert_eq!(
-        leds(BoardState::Idle, 0),
-        Leds {
-            green: true,
-            ..off
-        }
-    );
+    assert_eq!(leds(BoardState::Idle, 0), Leds { green: true, ..off });
     assert_eq!(leds(BoardState::Idle, 600_000), off);
     assert_eq!(leds(BoardState::Active, 150_000), off);
     assert_eq!(leds(BoardState::Fault, 150_000), Leds { red: true, ..off });

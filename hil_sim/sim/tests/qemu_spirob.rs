@@ -99,12 +99,8 @@ fn software_board() -> GraspOutcome {
     let stop = Arc::new(AtomicBool::new(false));
     let (s, u) = (stop.clone(), url.clone());
     let runner = std::thread::spawn(move || {
-        let board = SpirobSimBoard::new(
-            NodeId::new(10).unwrap(),
-            NodeId::HOST,
-            Default::default(),
-        )
-        .expect("software board");
+        let board = SpirobSimBoard::new(NodeId::new(10).unwrap(), NodeId::HOST, Default::default())
+            .expect("software board");
         let mut boards: Vec<Box<dyn SimBoard>> = vec![Box::new(board)];
         let mut b = cell_transport::open(&u).expect("board's bus");
         run_realtime(&mut boards, b.as_mut(), &s, false).expect("runner")
@@ -203,7 +199,11 @@ fn qemu_board_grasps_as_the_software_board_does() {
 
     // The same scenario, the same outcome.
     assert_eq!(stages(&fil), stages(&sw), "stage sequences differ");
-    assert_eq!(fil.success, sw.success, "outcomes differ: {:?} vs {:?}", fil.failure, sw.failure);
+    assert_eq!(
+        fil.success, sw.success,
+        "outcomes differ: {:?} vs {:?}",
+        fil.failure, sw.failure
+    );
     assert_eq!(fil.contact_s.is_some(), sw.contact_s.is_some());
     // Calibration: the same free reach, so the same threshold within the noise of where the host's
     // commands fall between ticks.
@@ -215,7 +215,10 @@ fn qemu_board_grasps_as_the_software_board_does() {
         sw.contact_threshold_a,
         rel * 100.0
     );
-    assert_eq!(stats.bad_lines, 0, "the image sent lines that are not SLCAN");
+    assert_eq!(
+        stats.bad_lines, 0,
+        "the image sent lines that are not SLCAN"
+    );
     assert!(stats.motor_commands > 1000, "the rig hardly ran: {stats:?}");
 
     // The control step's cost on the Cortex-M4.
@@ -339,7 +342,9 @@ fn qemu_board_tick_cost_while_calibrating() {
         }
     }
     let rate = qemu.tick_rate(started);
-    let cost = qemu.tick_cost().expect("the image printed no tick-cost line");
+    let cost = qemu
+        .tick_cost()
+        .expect("the image printed no tick-cost line");
     let tail = qemu.console_tail(4);
     drop(qemu);
     let budget_cycles = BUDGET * CYCLES_PER_TICK;

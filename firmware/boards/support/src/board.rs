@@ -218,4 +218,3 @@ pub fn leds(state: BoardState, now_us: u64) -> Leds {
         },
     }
 }
-

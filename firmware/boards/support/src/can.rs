@@ -109,10 +109,7 @@ pub fn cell_filters(node: NodeId) -> [ExtFilter; 2] {
 /// Whether `frame` passes `filters` (what the bxCAN filter banks let into the receive FIFO).
 pub fn accepts(filters: &[ExtFilter], frame: &CanFrame) -> bool {
     match frame.id() {
-        CanId::Extended(id) => filters
-            .iter()
-            .any(|f| id & f.mask == f.value & f.mask),
+        CanId::Extended(id) => filters.iter().any(|f| id & f.mask == f.value & f.mask),
         CanId::Standard(_) => false,
     }
 }
-

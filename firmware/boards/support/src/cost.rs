@@ -38,11 +38,9 @@ impl TickCost {
 
     /// Mean instructions per tick.
     pub fn mean_insn(&self) -> u32 {
-        if self.ticks == 0 {
-            0
-        } else {
-            (self.sum_insn / self.ticks) as u32
-        }
+        self.sum_insn
+            .checked_div(self.ticks)
+            .map_or(0, |m| m.min(u64::from(u32::MAX)) as u32)
     }
 
     /// Writes the cost line (without newline).
@@ -86,4 +84,3 @@ pub fn counts_to_insn(counts: u32, calib_insn: u32, calib_counts: u32) -> u32 {
     ((u64::from(counts) * u64::from(calib_insn) + u64::from(calib_counts) / 2)
         / u64::from(calib_counts)) as u32
 }
-

@@ -115,4 +115,3 @@ impl<S: Serial, const TX: usize> CanPort for SlcanPort<S, TX> {
         None
     }
 }
-

@@ -60,13 +60,20 @@ impl core::fmt::Display for SlcanError {
             SlcanError::BadHex(at) => write!(f, "SLCAN line: not a hex digit at position {at}"),
             SlcanError::BadLength => write!(f, "SLCAN frame: length does not match its DLC"),
             SlcanError::BadDlc(d) => write!(f, "SLCAN frame: DLC {d} above 8"),
-            SlcanError::IdOutOfRange(id) => write!(f, "SLCAN frame: identifier {id:#x} out of range"),
+            SlcanError::IdOutOfRange(id) => {
+                write!(f, "SLCAN frame: identifier {id:#x} out of range")
+            }
             SlcanError::Unsupported(c) => write!(f, "SLCAN command {:?} not supported", *c as char),
         }
     }
 }
 
 const HEX: &[u8; 16] = b"0123456789ABCDEF";
+
+/// The upper-case hex digit of the low four bits of `n`.
+fn hex(n: u32) -> u8 {
+    HEX.get((n & 0xF) as usize).copied().unwrap_or(b'0')
+}
 
 fn hex_value(c: u8, at: usize) -> Result<u32, SlcanError> {
     match c {
@@ -104,12 +111,12 @@ pub fn encode(frame: &CanFrame, out: &mut [u8; MAX_LINE]) -> usize {
     };
     put(kind);
     for k in (0..digits).rev() {
-        put(HEX[((id >> (4 * k)) & 0xF) as usize]);
+        put(hex(id >> (4 * k)));
     }
     put(b'0' + data.len() as u8);
     for b in data {
-        put(HEX[usize::from(b >> 4)]);
-        put(HEX[usize::from(b & 0xF)]);
+        put(hex(u32::from(*b >> 4)));
+        put(hex(u32::from(*b)));
     }
     put(b'\r');
     n
@@ -204,4 +211,3 @@ impl Decoder {
         }
     }
 }
-

@@ -46,9 +46,6 @@ impl Console {
 pub(super) fn read(out: impl Read, console: &Mutex<Console>) {
     for line in BufReader::new(out).lines() {
         let Ok(line) = line else { return };
-        console
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .push(line);
+        console.lock().unwrap_or_else(|p| p.into_inner()).push(line);
     }
 }

@@ -286,7 +286,10 @@ impl QemuSpirob {
         let cell = SlcanSocket::new(cell)?;
         let (to_bus, from_image) = mpsc::channel::<CanFrame>();
         let s = shared.clone();
-        threads.push(spawn("qemu-motor", Box::new(move || motor_side(motor, &s)))?);
+        threads.push(spawn(
+            "qemu-motor",
+            Box::new(move || motor_side(motor, &s)),
+        )?);
         let s = shared.clone();
         let cell_rx = cell.try_clone()?;
         threads.push(spawn(

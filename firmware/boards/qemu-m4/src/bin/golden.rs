@@ -15,7 +15,12 @@ use cell_protocol::transfer::Mtu;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
 
-include!(concat!(env!("OUT_DIR"), "/golden_expected.rs"));
+// The generated table's type is spelled out in full (build.rs writes it).
+#[allow(clippy::type_complexity)]
+mod expected {
+    include!(concat!(env!("OUT_DIR"), "/golden_expected.rs"));
+}
+use expected::EXPECTED;
 
 fn check(i: usize) -> Result<(), &'static str> {
     let g = VECTORS.get(i).ok_or("fewer values than file vectors")?;
@@ -25,7 +30,11 @@ fn check(i: usize) -> Result<(), &'static str> {
     }
     // value -> bytes
     let mut buf = [0u8; MAX_PAYLOAD_LEN];
-    let n = g.message.encode(&mut buf).map_err(|_| "encode failed")?.len();
+    let n = g
+        .message
+        .encode(&mut buf)
+        .map_err(|_| "encode failed")?
+        .len();
     if &buf[..n] != payload {
         return Err("payload differs");
     }
@@ -36,7 +45,8 @@ fn check(i: usize) -> Result<(), &'static str> {
     }
     // bytes -> frames
     let id = cell_id(g.message.kind(), g.destination_id(), g.source_id());
-    let splitter = Splitter::new(CanId::Extended(id.to_raw()), payload, Mtu::Classic, g.tid()).map_err(|_| "split failed")?;
+    let splitter = Splitter::new(CanId::Extended(id.to_raw()), payload, Mtu::Classic, g.tid())
+        .map_err(|_| "split failed")?;
     let mut count = 0;
     for (f, (want_id, want_data)) in splitter.zip(frames.iter()) {
         if f.id() != CanId::Extended(*want_id) || f.data() != *want_data {
@@ -52,7 +62,10 @@ fn check(i: usize) -> Result<(), &'static str> {
     let mut done = false;
     for (t, (fid, data)) in frames.iter().enumerate() {
         let frame = CanFrame::new(CanId::Extended(*fid), data).map_err(|_| "bad frame in file")?;
-        if let Some(tr) = rx.accept(&frame, t as u64).map_err(|_| "reassembly error")? {
+        if let Some(tr) = rx
+            .accept(&frame, t as u64)
+            .map_err(|_| "reassembly error")?
+        {
             if tr.payload != payload {
                 return Err("reassembled payload differs");
             }
@@ -70,20 +83,32 @@ fn check(i: usize) -> Result<(), &'static str> {
 fn main() -> ! {
     let mut failed = 0;
     if EXPECTED.len() != VECTORS.len() {
-        hprintln!("golden: file has {} vectors, firmware {}", EXPECTED.len(), VECTORS.len());
+        hprintln!(
+            "golden: file has {} vectors, firmware {}",
+            EXPECTED.len(),
+            VECTORS.len()
+        );
         failed += 1;
     }
-    for i in 0..EXPECTED.len() {
+    for (i, expected) in EXPECTED.iter().enumerate() {
         match check(i) {
-            Ok(()) => hprintln!("golden: ok   {}", EXPECTED[i].0),
+            Ok(()) => hprintln!("golden: ok   {}", expected.0),
             Err(why) => {
-                hprintln!("golden: FAIL {}: {}", EXPECTED[i].0, why);
+                hprintln!("golden: FAIL {}: {}", expected.0, why);
                 failed += 1;
             }
         }
     }
-    hprintln!("golden: {} of {} vectors pass on the Cortex-M4F", EXPECTED.len() - failed.min(EXPECTED.len()), EXPECTED.len());
-    debug::exit(if failed == 0 { debug::EXIT_SUCCESS } else { debug::EXIT_FAILURE });
+    hprintln!(
+        "golden: {} of {} vectors pass on the Cortex-M4F",
+        EXPECTED.len() - failed.min(EXPECTED.len()),
+        EXPECTED.len()
+    );
+    debug::exit(if failed == 0 {
+        debug::EXIT_SUCCESS
+    } else {
+        debug::EXIT_FAILURE
+    });
     loop {
         cortex_m::asm::wfi();
     }
