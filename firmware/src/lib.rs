@@ -22,10 +22,12 @@
 
 pub mod contact;
 pub mod filter;
+pub mod gripper;
 pub mod io;
 pub mod node;
 pub mod pi;
 pub mod spirob;
+pub mod wrist;
 
 /// This firmware's version, in every heartbeat.
 pub const FIRMWARE_VERSION: cell_protocol::msg::FirmwareVersion =

@@ -391,7 +391,34 @@ pub const WRIST: &[ParamSpec] = &[
         0.01,
         10.0,
         0.5,
-        "time constant of the decay to zero when the host is lost"
+        "time constant of the decay to zero when the law is off (disabled, fault, host lost)"
+    ),
+    f32p!(
+        0x0208,
+        "stuck_time",
+        "s",
+        0.005,
+        5.0,
+        0.1,
+        "a gauge channel repeating the same count this long is stuck (a fault)"
+    ),
+    f32p!(
+        0x0209,
+        "saturation_level",
+        "",
+        0.5,
+        1.0,
+        0.98,
+        "a gauge count at this fraction of the converter's full scale is saturated (a fault)"
+    ),
+    f32p!(
+        0x020A,
+        "tare_time",
+        "s",
+        0.001,
+        2.0,
+        0.1,
+        "tare averages the reading over this long"
     ),
 ];
 
@@ -441,6 +468,114 @@ pub const GRIPPER: &[ParamSpec] = &[
         125.0,
         80.0,
         "motor temperature above this is a fault"
+    ),
+    f32p!(
+        0x0305,
+        "pinion_radius",
+        "m",
+        0.002,
+        0.05,
+        0.01,
+        "pinion radius on the motor: each jaw moves radius x rotor angle"
+    ),
+    f32p!(
+        0x0306,
+        "speed_kp",
+        "A s/rad",
+        0.0,
+        10.0,
+        0.3,
+        "speed loop proportional gain (motor side)"
+    ),
+    f32p!(
+        0x0307,
+        "speed_ki",
+        "A/rad",
+        0.0,
+        1000.0,
+        6.0,
+        "speed loop integral gain (motor side)"
+    ),
+    f32p!(
+        0x0308,
+        "position_gain",
+        "1/s",
+        0.1,
+        200.0,
+        30.0,
+        "width hold: jaw speed command per jaw position error"
+    ),
+    f32p!(
+        0x0309,
+        "grasp_floor",
+        "A",
+        0.0,
+        1.0,
+        0.05,
+        "absolute margin added to the grasp threshold"
+    ),
+    u32p!(
+        0x030A,
+        "grasp_debounce",
+        "ms",
+        1,
+        100,
+        5,
+        "samples above the grasp threshold in a row that make a grasp"
+    ),
+    f32p!(
+        0x030B,
+        "current_filter_cutoff",
+        "Hz",
+        1.0,
+        400.0,
+        60.0,
+        "low-pass cut-off of the measured current (grasp detection)"
+    ),
+    u32p!(
+        0x030C,
+        "feedback_timeout",
+        "ms",
+        2,
+        100,
+        10,
+        "no feedback frame from the motor for this long is a fault"
+    ),
+    f32p!(
+        0x030D,
+        "current_full_scale",
+        "A",
+        0.5,
+        5.0,
+        3.0,
+        "GM6020 current at raw 16384"
+    ),
+    f32p!(
+        0x030E,
+        "jaw_accel",
+        "m/s^2",
+        0.01,
+        10.0,
+        1.0,
+        "jaw speed set points ramp at this acceleration"
+    ),
+    f32p!(
+        0x030F,
+        "grasp_threshold",
+        "A",
+        0.0,
+        3.0,
+        0.0,
+        "grasp threshold in force (set by the free run of Open; 0 = not calibrated)"
+    ),
+    f32p!(
+        0x0310,
+        "closed_width",
+        "m",
+        0.0,
+        0.02,
+        0.002,
+        "a grasp detected below this width closed on nothing"
     ),
 ];
 
