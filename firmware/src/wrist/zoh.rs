@@ -320,6 +320,18 @@ mod tests {
         assert!(discretise(m, d, k, t).unwrap().spectral_radius() < 1.0);
     }
 
+    /// Cases the property test below once found (the radius computation lost them to cancellation).
+    #[test]
+    fn former_property_failures() {
+        for (lm, ld, lk) in [
+            (7.027875819740033, 4.215286713068265, -4.0764129056641085),
+            (-5.891382191219855, 3.9656112255248788, 8.226034633167565),
+        ] {
+            let z = discretise(10f64.powf(lm), 10f64.powf(ld), 10f64.powf(lk), 1e-3).unwrap();
+            assert!(z.spectral_radius() < 1.0);
+        }
+    }
+
     proptest! {
         /// Any positive gains, log-uniform over 20 decades: the poles are inside the unit circle, with
         /// the magnitude of the exact ones, and the f32 update stays bounded by the steady state.
