@@ -2,7 +2,11 @@
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
+pub mod belt_bobbin;
+pub mod ft_sensor;
 pub mod gm6020;
+pub mod gripper;
+pub mod scrape_station;
 pub mod spirob_body;
 pub mod spirob_station;
 pub mod spool;
