@@ -168,7 +168,8 @@ impl FtSensor {
         }
         let a = structure(&params);
         let sv = a.singular_values();
-        if !(sv.min() > 1e-9 * sv.max()) {
+        // NaN singular values fail the comparison and count as singular.
+        if sv.min().partial_cmp(&(1e-9 * sv.max())) != Some(std::cmp::Ordering::Greater) {
             return Err(FtSensorError::Singular);
         }
         let inv = a.try_inverse().ok_or(FtSensorError::Singular)?;

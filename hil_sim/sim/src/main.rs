@@ -35,6 +35,19 @@ struct BoardsArgs {
     /// Node id of the SpiRob controller.
     #[arg(long, default_value_t = 10)]
     spirob_node: u8,
+    /// The wrist F/T station: the wrist board (node --wrist-node) with its six-gauge sensor on a
+    /// Cartesian stage scraping the paper's bobbin; the stage follows the host's wrist setpoints.
+    #[arg(long)]
+    wrist: bool,
+    /// Node id of the wrist board.
+    #[arg(long, default_value_t = 20)]
+    wrist_node: u8,
+    /// The gripper station: the gripper board (node --gripper-node) with one GM6020.
+    #[arg(long)]
+    gripper: bool,
+    /// Node id of the gripper board.
+    #[arg(long, default_value_t = 30)]
+    gripper_node: u8,
     /// Seed of the sensor noise.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -60,8 +73,31 @@ fn run_boards(a: BoardsArgs) -> anyhow::Result<()> {
             params,
         )?));
     }
+    if a.wrist {
+        let node = NodeId::new(a.wrist_node)
+            .map_err(|e| anyhow::anyhow!("--wrist-node {}: {e}", a.wrist_node))?;
+        let params = cell_sim::boards::wrist::WristStationParams::seeded(a.seed);
+        boards.push(Box::new(cell_sim::boards::wrist::WristSimBoard::new(
+            node,
+            NodeId::HOST,
+            params,
+        )?));
+    }
+    if a.gripper {
+        let node = NodeId::new(a.gripper_node)
+            .map_err(|e| anyhow::anyhow!("--gripper-node {}: {e}", a.gripper_node))?;
+        let params = cell_physics::gripper::GripperParams {
+            seed: a.seed,
+            ..Default::default()
+        };
+        boards.push(Box::new(cell_sim::boards::gripper::GripperSimBoard::new(
+            node,
+            NodeId::HOST,
+            params,
+        )?));
+    }
     if boards.is_empty() {
-        anyhow::bail!("no board chosen: give --spirob");
+        anyhow::bail!("no board chosen: give --spirob, --wrist and/or --gripper");
     }
     let mut bus = cell_transport::open(&a.bus)?;
     eprintln!(

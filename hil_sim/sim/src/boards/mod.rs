@@ -5,6 +5,11 @@
 //!   the GM6020 frames (it is also what a QEMU-run image drives); [`spirob::SpirobSimBoard`] puts the
 //!   firmware's controller in front of it.
 //! - [`runner`]: runs boards in real time on a bus (the demo, python-can tests), or in lockstep.
+//! - [`wrist`]: the scraping station: [`wrist::WristRig`] is the Cartesian stage, the tool, the F/T
+//!   sensor and the belt on its bobbin; [`wrist::WristSimBoard`] puts the wrist firmware in front.
+//! - [`gripper`]: the one-motor gripper through its GM6020 frames, with the gripper firmware.
 
+pub mod gripper;
 pub mod runner;
 pub mod spirob;
+pub mod wrist;
