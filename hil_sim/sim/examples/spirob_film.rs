@@ -16,7 +16,7 @@ fn main() -> anyhow::Result<()> {
     let thr = c.calibrate()?;
     println!("threshold {thr:?}");
     c.place(d, 0.1, true)?;
-    if let Some(at) = std::env::var("AT").ok() {
+    if let Ok(at) = std::env::var("AT") {
         let xy: Vec<f64> = at.split(',').filter_map(|v| v.parse().ok()).collect();
         c.board.rig.set_object_specs(vec![cell_physics::spirob_station::fixed_object(d, 0.1, [xy[0], xy[1]])])?;
         c.command(SpirobCommand::Pack)?;
@@ -32,7 +32,7 @@ fn main() -> anyhow::Result<()> {
     let mut frames = Vec::new();
     let mut cents = Vec::new();
     for k in 0..6000 {
-        if k >= start && (k - start) % stride == 0 && frames.len() < nframes {
+        if k >= start && (k - start).is_multiple_of(stride) && frames.len() < nframes {
             frames.push((
                 k,
                 c.board.rig.station().body().unit_outlines_m(),

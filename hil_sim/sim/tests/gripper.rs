@@ -49,7 +49,7 @@ impl Run {
 
     fn run_ms(&mut self, ms: u64) {
         for _ in 0..ms {
-            if self.now_us % 10_000 == 0 {
+            if self.now_us.is_multiple_of(10_000) {
                 self.send(Message::TimeSync(TimeSync {
                     host_time_us: self.now_us as u32,
                 }));

@@ -294,7 +294,7 @@ impl Lockstep {
                 });
                 self.command(WristCommand::SetAdmittanceGains(p.gains));
             }
-            if self.keepalive && self.now_us % 10_000 == 0 {
+            if self.keepalive && self.now_us.is_multiple_of(10_000) {
                 self.send(Message::TimeSync(TimeSync {
                     host_time_us: self.now_us as u32,
                 }));
