@@ -42,6 +42,11 @@ struct BoardsArgs {
     /// Node id of the wrist board.
     #[arg(long, default_value_t = 20)]
     wrist_node: u8,
+    /// Write the wrist station's ground truth (normal force, slip, the top layer's slid length,
+    /// whether it separated) to this CSV file at 100 Hz; `cell belt scrape` reads it to check its
+    /// own estimate from the F/T telemetry.
+    #[arg(long, requires = "wrist")]
+    truth: Option<std::path::PathBuf>,
     /// The gripper station: the gripper board (node --gripper-node) with one GM6020.
     #[arg(long)]
     gripper: bool,
@@ -77,11 +82,13 @@ fn run_boards(a: BoardsArgs) -> anyhow::Result<()> {
         let node = NodeId::new(a.wrist_node)
             .map_err(|e| anyhow::anyhow!("--wrist-node {}: {e}", a.wrist_node))?;
         let params = cell_sim::boards::wrist::WristStationParams::seeded(a.seed);
-        boards.push(Box::new(cell_sim::boards::wrist::WristSimBoard::new(
-            node,
-            NodeId::HOST,
-            params,
-        )?));
+        let mut board = cell_sim::boards::wrist::WristSimBoard::new(node, NodeId::HOST, params)?;
+        if let Some(path) = &a.truth {
+            let file = std::fs::File::create(path)
+                .with_context(|| format!("--truth {}: cannot create it", path.display()))?;
+            board.log_truth_to(Box::new(std::io::BufWriter::new(file)))?;
+        }
+        boards.push(Box::new(board));
     }
     if a.gripper {
         let node = NodeId::new(a.gripper_node)

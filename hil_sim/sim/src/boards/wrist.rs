@@ -207,7 +207,14 @@ pub struct WristSimBoard {
     from_host: Receiver<2>,
     from_board: Receiver<2>,
     local: FrameQueue<OUT_QUEUE>,
+    truth_log: Option<Box<dyn std::io::Write + Send>>,
 }
+
+/// Header of the ground-truth log ([`WristSimBoard::log_truth_to`]).
+pub const TRUTH_HEADER: &str = "t_s,normal_n,touching,slipping,slid_m,overhang_m,peeled,on_floor";
+
+/// Ground truth is logged every this many milliseconds (100 Hz, the wrench telemetry's rate).
+pub const TRUTH_EVERY_MS: u64 = 10;
 
 /// Whether a cell-bus frame is (part of) a message of `kind` addressed to `node`, or broadcast.
 fn is_kind_for(frame: &CanFrame, kind: MessageKind, node: NodeId) -> bool {
@@ -238,7 +245,22 @@ impl WristSimBoard {
             from_host: Receiver::new(Some(node), DEFAULT_TRANSFER_TIMEOUT_US),
             from_board: Receiver::new(None, DEFAULT_TRANSFER_TIMEOUT_US),
             local: FrameQueue::default(),
+            truth_log: None,
         })
+    }
+
+    /// Logs the station's ground truth (normal force, slip, the top layer) as CSV at 100 Hz to `w`,
+    /// from the next millisecond on (the header first). Host tools compare it with what they
+    /// estimate from the board's telemetry; a real station has no such log. Time is the board's
+    /// `now_us` in s.
+    pub fn log_truth_to(
+        &mut self,
+        mut w: Box<dyn std::io::Write + Send>,
+    ) -> Result<(), StationError> {
+        writeln!(w, "{TRUTH_HEADER}")
+            .map_err(|e| StationError::Bad(format!("ground-truth log: {e}")))?;
+        self.truth_log = Some(w);
+        Ok(())
     }
 
     /// A frame from the cell bus: the firmware gets it; the stage controller follows the host's
@@ -273,7 +295,26 @@ impl WristSimBoard {
             }
             let _ = cell.transmit(&f);
         }
-        self.rig.step_1ms()?;
+        let truth = *self.rig.step_1ms()?;
+        if let Some(w) = self.truth_log.as_mut() {
+            if (now_us / 1000).is_multiple_of(TRUTH_EVERY_MS) {
+                let (c, l) = (truth.contact, truth.layer);
+                writeln!(
+                    w,
+                    "{:.3},{:.3},{},{},{:.4},{:.4},{},{}",
+                    now_us as f64 * 1e-6,
+                    c.normal_n,
+                    u8::from(c.touching),
+                    u8::from(c.slipping),
+                    l.slid_m,
+                    l.overhang_m,
+                    u8::from(l.peeled),
+                    u8::from(l.on_floor)
+                )
+                .and_then(|()| w.flush())
+                .map_err(|e| StationError::Bad(format!("ground-truth log: {e}")))?;
+            }
+        }
         Ok(())
     }
 }

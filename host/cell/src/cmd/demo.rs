@@ -25,7 +25,8 @@ pub struct Args {
     cell_sim: Option<PathBuf>,
 }
 
-struct Kill(Child);
+/// A child process killed when dropped.
+pub(crate) struct Kill(Child);
 
 impl Drop for Kill {
     fn drop(&mut self) {
@@ -34,7 +35,7 @@ impl Drop for Kill {
     }
 }
 
-fn cell_sim_path(given: Option<PathBuf>) -> anyhow::Result<PathBuf> {
+pub(crate) fn cell_sim_path(given: Option<PathBuf>) -> anyhow::Result<PathBuf> {
     if let Some(p) = given {
         return Ok(p);
     }
@@ -45,13 +46,13 @@ fn cell_sim_path(given: Option<PathBuf>) -> anyhow::Result<PathBuf> {
     Ok(PathBuf::from("cell-sim"))
 }
 
-fn free_port() -> anyhow::Result<u16> {
+pub(crate) fn free_port() -> anyhow::Result<u16> {
     Ok(std::net::TcpListener::bind("127.0.0.1:0")?
         .local_addr()?
         .port())
 }
 
-fn wait_port(port: u16) -> anyhow::Result<()> {
+pub(crate) fn wait_port(port: u16) -> anyhow::Result<()> {
     for _ in 0..200 {
         if std::net::TcpStream::connect(("127.0.0.1", port)).is_ok() {
             return Ok(());
@@ -61,7 +62,7 @@ fn wait_port(port: u16) -> anyhow::Result<()> {
     anyhow::bail!("the virtual bus did not start on port {port}")
 }
 
-fn spawn(bin: &Path, args: &[&str]) -> anyhow::Result<Kill> {
+pub(crate) fn spawn(bin: &Path, args: &[&str]) -> anyhow::Result<Kill> {
     Command::new(bin)
         .args(args)
         .stdout(Stdio::null())

@@ -1,0 +1,813 @@
+//! The scraping station driver (belt paper, sections IV-B and VI-B): the host plays the pre-computed
+//! circular trajectory along the bobbin and streams the wrist board's setpoints while the board's
+//! admittance (eqs. 2-5) regulates the normal force; it records the wrench telemetry (the paper's
+//! Fig. 10), the figures of the regulation, and judges from the F/T signals alone whether the top
+//! layer came off.
+//!
+//! The script ([`ScrapePlan`]), in the board's sensor frame (z from the sensor towards the tool tip,
+//! i.e. towards the bobbin centre along the trajectory):
+//!
+//! | time | what |
+//! |---|---|
+//! | 0 | tool mass and centre of mass, admittance gains; setpoints start (100 Hz): zero wrench, the sensor orientation at the arc's start |
+//! | `setup_s - 0.3 s` | tare (the tool is still, 1 cm clear of the coil) |
+//! | `setup_s` | admittance on, desired force `F_d` along +z: approach, contact, regulation (Fig. 10, interval I) |
+//! | `+ regulate_s` | the trajectory runs from `theta_start` to `theta_end` in `scrape_s`, minimum jerk (interval II) |
+//! | `+ scrape_s + dwell_s` | admittance off: the displacement decays, the tool leaves |
+//!
+//! The arm is position controlled: it follows `T_arc(theta) * (d, exp(r))`, the trajectory pose times
+//! the board's displacement (`wrist_displacement`, 500 Hz). On the virtual bus the simulated
+//! Cartesian stage does that and takes `theta` from the streamed sensor orientation.
+
+use crate::link::{Incoming, Link};
+use crate::supervisor::BoardEvent;
+use anyhow::{bail, Context};
+use cell_protocol::id::{Destination, NodeId};
+use cell_protocol::msg::{
+    AdmittanceGains, BoardKind, BoardState, ClearFault, Message, SimCommand, WristCommand,
+    WristSetpoint,
+};
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+use serde::Serialize;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+/// The wrist board's node id by default.
+pub const DEFAULT_NODE: u8 = 20;
+/// Setpoint period (100 Hz).
+pub const SETPOINT_PERIOD_S: f64 = 0.01;
+/// The tare runs this long before the admittance starts, s (the board averages over `tare_time`,
+/// 0.1 s by default).
+pub const TARE_LEAD_S: f64 = 0.3;
+/// A measured normal force above this is contact, N (the filtered sensor's noise is about 0.05 N).
+pub const CONTACT_N: f64 = 0.5;
+/// The settling band, fraction of the target.
+pub const SETTLING_BAND: f64 = 0.05;
+/// The layer came off when the friction ratio late in the scrape is below this fraction of its peak
+/// (see [`estimate_separation`]).
+pub const SEPARATION_RATIO: f64 = 0.85;
+
+/// The paper's admittance gains (section VI-B): M = 2000 kg, D = 1600 N s/m, K = 20 N/m on the normal
+/// axis (z), the other axes off. In free space that is `omega_n = sqrt(K / M) = 0.1 rad/s` and
+/// `zeta = D / (2 sqrt(K M)) = 4`: the tool creeps towards the coil at about `F_d / D` (12.5 mm/s at
+/// 20 N). In contact the coil's stiffness `k_c` adds to K (eq. 2 with `F_e = -k_c x`): with the
+/// simulated sponge and layers (2000 N/m) `omega_n = 1.0 rad/s`, `zeta = 0.40`, the 5 % band is
+/// reached in about `3 / (zeta omega_n) = 7.5 s`, and the steady force is `F_d k_c / (K + k_c)`,
+/// 99 % of the target measured from where the contact began.
+pub fn paper_gains() -> AdmittanceGains {
+    AdmittanceGains {
+        mass: [0.0, 0.0, 2000.0, 0.0, 0.0, 0.0],
+        damping: [0.0, 0.0, 1600.0, 0.0, 0.0, 0.0],
+        stiffness: [0.0, 0.0, 20.0, 0.0, 0.0, 0.0],
+    }
+}
+
+/// The host's script.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ScrapePlan {
+    /// Desired normal force towards the bobbin centre, N (the paper: 20).
+    pub force_n: f64,
+    /// Elevation where the scrape starts (from the horizontal, on the robot's side), rad.
+    pub theta_start_rad: f64,
+    /// Elevation where it ends, rad.
+    pub theta_end_rad: f64,
+    /// From the first setpoint to the admittance's start (stage to the arc's start, tare), s.
+    pub setup_s: f64,
+    /// From the admittance's start to the trajectory's start: approach, contact, regulation, s.
+    pub regulate_s: f64,
+    /// The scrape along the arc, s (the paper: 7).
+    pub scrape_s: f64,
+    /// Still pressing at the end of the arc, s.
+    pub dwell_s: f64,
+    /// After the admittance is disabled, s.
+    pub release_s: f64,
+    /// Admittance gains.
+    #[serde(skip)]
+    pub gains: AdmittanceGains,
+    /// Tool mass, kg.
+    pub tool_mass_kg: f32,
+    /// Tool centre of mass, sensor frame, m.
+    pub tool_com_sensor_m: [f32; 3],
+}
+
+impl Default for ScrapePlan {
+    /// The paper's scrape: 20 N with [`paper_gains`], 45 to 15 deg in 7 s after 11 s of approach and
+    /// regulation; the simulated station's tool (0.6 kg, centre of mass 6 cm out).
+    fn default() -> Self {
+        ScrapePlan {
+            force_n: 20.0,
+            theta_start_rad: 45f64.to_radians(),
+            theta_end_rad: 15f64.to_radians(),
+            setup_s: 1.5,
+            regulate_s: 11.0,
+            scrape_s: 7.0,
+            dwell_s: 0.5,
+            release_s: 3.0,
+            gains: paper_gains(),
+            tool_mass_kg: 0.6,
+            tool_com_sensor_m: [0.0, 0.005, 0.06],
+        }
+    }
+}
+
+/// The part of the scrape a time falls in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Phase {
+    /// Stage to the start, tare.
+    Setup,
+    /// Admittance on at the arc's start: approach, contact, regulation (Fig. 10, interval I).
+    Regulate,
+    /// Along the arc (Fig. 10, interval II).
+    Scrape,
+    /// At the end of the arc, still pressing.
+    Dwell,
+    /// Admittance off.
+    Release,
+}
+
+/// Minimum-jerk profile `10 s^3 - 15 s^4 + 6 s^5` of `s` in [0, 1].
+pub fn min_jerk(s: f64) -> f64 {
+    let s = s.clamp(0.0, 1.0);
+    s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+}
+
+/// The sensor orientation in the world at elevation `theta_rad` on the arc, (w, x, y, z): z towards
+/// the bobbin axis, `(cos theta, 0, -sin theta)` (world x from the robot to the bobbin, z up), y
+/// against the bobbin axis (world -y), x = y x z.
+pub fn orientation_world_sensor(theta_rad: f64) -> [f32; 4] {
+    let (s, c) = theta_rad.sin_cos();
+    let z = Vector3::new(c, 0.0, -s);
+    let y = -Vector3::y();
+    let x = y.cross(&z);
+    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+        Matrix3::from_columns(&[x, y, z]),
+    ));
+    let c = q.coords;
+    [c.w as f32, c.x as f32, c.y as f32, c.z as f32]
+}
+
+impl ScrapePlan {
+    /// The tare, s.
+    pub fn tare_at_s(&self) -> f64 {
+        (self.setup_s - TARE_LEAD_S).max(0.0)
+    }
+
+    /// When the trajectory starts, s.
+    pub fn scrape_start_s(&self) -> f64 {
+        self.setup_s + self.regulate_s
+    }
+
+    /// When the admittance is disabled, s.
+    pub fn release_at_s(&self) -> f64 {
+        self.scrape_start_s() + self.scrape_s + self.dwell_s
+    }
+
+    /// The whole run, s.
+    pub fn duration_s(&self) -> f64 {
+        self.release_at_s() + self.release_s
+    }
+
+    /// Checks the plan; the error names what is wrong.
+    pub fn check(&self) -> anyhow::Result<()> {
+        let finite = [
+            self.force_n,
+            self.theta_start_rad,
+            self.theta_end_rad,
+            self.setup_s,
+            self.regulate_s,
+            self.scrape_s,
+            self.dwell_s,
+            self.release_s,
+        ]
+        .iter()
+        .all(|v| v.is_finite());
+        if !finite {
+            bail!("the scrape plan has a value that is not a number: {self:?}");
+        }
+        if !(0.5..=60.0).contains(&self.force_n) {
+            bail!(
+                "force {} N: give 0.5-60 N (the paper scrapes with 20 N; 60 N is the board's default force limit)",
+                self.force_n
+            );
+        }
+        if self.setup_s < TARE_LEAD_S + 0.1 {
+            bail!(
+                "setup {} s: at least {} s (the tare needs the tool still)",
+                self.setup_s,
+                TARE_LEAD_S + 0.1
+            );
+        }
+        if self.scrape_s <= 0.0
+            || self.regulate_s < 0.0
+            || self.dwell_s < 0.0
+            || self.release_s < 0.0
+        {
+            bail!("durations must not be negative and the scrape must take time: {self:?}");
+        }
+        let lim = (-30f64.to_radians())..=(85f64.to_radians());
+        if !lim.contains(&self.theta_start_rad) || !lim.contains(&self.theta_end_rad) {
+            bail!(
+                "elevations {:.1} -> {:.1} deg: the arc on the robot's side runs -30..85 deg",
+                self.theta_start_rad.to_degrees(),
+                self.theta_end_rad.to_degrees()
+            );
+        }
+        Ok(())
+    }
+
+    /// The phase at `t_s`.
+    pub fn phase(&self, t_s: f64) -> Phase {
+        if t_s < self.setup_s {
+            Phase::Setup
+        } else if t_s < self.scrape_start_s() {
+            Phase::Regulate
+        } else if t_s < self.scrape_start_s() + self.scrape_s {
+            Phase::Scrape
+        } else if t_s < self.release_at_s() {
+            Phase::Dwell
+        } else {
+            Phase::Release
+        }
+    }
+
+    /// The trajectory's elevation at `t_s`, rad.
+    pub fn theta_rad(&self, t_s: f64) -> f64 {
+        let s = (t_s - self.scrape_start_s()) / self.scrape_s.max(1e-9);
+        self.theta_start_rad + (self.theta_end_rad - self.theta_start_rad) * min_jerk(s)
+    }
+
+    /// The setpoint at `t_s`: the desired force along the sensor's +z (towards the bobbin centre)
+    /// once the admittance runs, zero elsewhere; the trajectory's sensor orientation.
+    pub fn setpoint(&self, t_s: f64) -> WristSetpoint {
+        let f = match self.phase(t_s) {
+            Phase::Setup => 0.0,
+            _ => self.force_n as f32,
+        };
+        WristSetpoint::from_si(
+            [0.0, 0.0, f],
+            [0.0; 3],
+            orientation_world_sensor(self.theta_rad(t_s)),
+        )
+    }
+}
+
+/// One wrench sample (the board's `wrist_wrench`, 100 Hz).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct WrenchPoint {
+    /// Since the run started, s.
+    pub t_s: f64,
+    /// The plan's phase.
+    pub phase: Phase,
+    /// Force on the tool, sensor frame, N (bias removed, tool gravity compensated, filtered).
+    pub force_n: [f32; 3],
+    /// Torque, sensor frame, N m.
+    pub torque_nm: [f32; 3],
+}
+
+impl WrenchPoint {
+    /// The normal force of the belt on the tool, N: the belt pushes back along the sensor's -z.
+    pub fn normal_n(&self) -> f64 {
+        -f64::from(self.force_n[2])
+    }
+
+    /// The tangential force (in the sensor's xy plane), N.
+    pub fn tangential_n(&self) -> f64 {
+        f64::from(self.force_n[0]).hypot(f64::from(self.force_n[1]))
+    }
+}
+
+/// One displacement sample (`wrist_displacement`, 500 Hz).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DisplacementPoint {
+    /// Since the run started, s.
+    pub t_s: f64,
+    /// Translation, sensor frame, m.
+    pub translation_m: [f32; 3],
+    /// Rotation vector, sensor frame, rad.
+    pub rotation_rad: [f32; 3],
+}
+
+/// The figures of the force regulation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Regulation {
+    /// Desired force, N.
+    pub force_n: f64,
+    /// First measured contact (normal above [`CONTACT_N`]), s since the run started.
+    pub contact_s: Option<f64>,
+    /// From the contact until the normal force stays within [`SETTLING_BAND`] of the target up to
+    /// the scrape's start, s (None: it never settled).
+    pub settling_s: Option<f64>,
+    /// Largest normal force before the scrape, over the target, % of it.
+    pub overshoot_pct: f64,
+    /// RMS of (normal force - target) during the scrape, N.
+    pub scrape_rms_n: f64,
+    /// Mean normal force during the scrape, N.
+    pub scrape_mean_n: f64,
+    /// Wrench samples during the scrape.
+    pub scrape_samples: usize,
+}
+
+/// Computes the regulation figures of `points` under `plan`.
+pub fn regulation(plan: &ScrapePlan, points: &[WrenchPoint]) -> Regulation {
+    let target = plan.force_n;
+    let contact = points
+        .iter()
+        .find(|p| p.phase != Phase::Setup && p.normal_n() > CONTACT_N)
+        .map(|p| p.t_s);
+    let before: Vec<&WrenchPoint> = points
+        .iter()
+        .filter(|p| p.phase == Phase::Regulate && contact.is_some_and(|c| p.t_s >= c))
+        .collect();
+    let band = SETTLING_BAND * target;
+    let settling = contact.and_then(|c| {
+        match before
+            .iter()
+            .rev()
+            .find(|p| (p.normal_n() - target).abs() > band)
+        {
+            None => Some(0.0),
+            Some(p) if before.last().is_some_and(|l| l.t_s > p.t_s) => Some(p.t_s - c),
+            _ => None,
+        }
+    });
+    let peak = before.iter().map(|p| p.normal_n()).fold(f64::MIN, f64::max);
+    let during: Vec<&WrenchPoint> = points.iter().filter(|p| p.phase == Phase::Scrape).collect();
+    let n = during.len().max(1) as f64;
+    Regulation {
+        force_n: target,
+        contact_s: contact,
+        settling_s: settling,
+        overshoot_pct: if before.is_empty() {
+            0.0
+        } else {
+            ((peak - target) / target * 100.0).max(0.0)
+        },
+        scrape_rms_n: (during
+            .iter()
+            .map(|p| (p.normal_n() - target).powi(2))
+            .sum::<f64>()
+            / n)
+            .sqrt(),
+        scrape_mean_n: during.iter().map(|p| p.normal_n()).sum::<f64>() / n,
+        scrape_samples: during.len(),
+    }
+}
+
+/// Whether the top layer came off, judged from the wrench alone.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SeparationEstimate {
+    /// Peak of the tangential-to-normal force ratio during the scrape.
+    pub peak_ratio: f64,
+    /// Its mean over the last quarter of the scrape.
+    pub late_ratio: f64,
+    /// `late_ratio < SEPARATION_RATIO * peak_ratio` with the tool in contact.
+    pub separated: bool,
+}
+
+/// Judges separation from the friction the tool feels (the paper's model `F_f = mu F_N`): while the
+/// gripper slips over a layer that stays, its sponge drags at the limit `mu1 F_N` for the whole
+/// scrape, so `|F_t| / F_N` stays at `mu1`. While the layer slides with the gripper the tool feels
+/// what holds the layer, `mu2 (F_N + N_w) + F_b - P`, and `P`, the weight of the unwound part, grows
+/// with the length slid: the ratio falls from the stick peak towards `mu2`. The estimate compares the
+/// ratio late in the scrape with its peak ([`SEPARATION_RATIO`]); it needs no friction coefficient.
+pub fn estimate_separation(points: &[WrenchPoint]) -> SeparationEstimate {
+    let during: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|p| p.phase == Phase::Scrape && p.normal_n() > CONTACT_N)
+        .map(|p| (p.t_s, p.tangential_n() / p.normal_n()))
+        .collect();
+    if during.len() < 8 {
+        return SeparationEstimate {
+            peak_ratio: 0.0,
+            late_ratio: 0.0,
+            separated: false,
+        };
+    }
+    // A 5-sample (50 ms) moving average against the sensor noise.
+    let smooth: Vec<f64> = during
+        .windows(5)
+        .map(|w| w.iter().map(|(_, r)| r).sum::<f64>() / 5.0)
+        .collect();
+    let peak = smooth.iter().copied().fold(0.0, f64::max);
+    let late = &during[during.len() * 3 / 4..];
+    let late_ratio = late.iter().map(|(_, r)| r).sum::<f64>() / late.len() as f64;
+    SeparationEstimate {
+        peak_ratio: peak,
+        late_ratio,
+        separated: peak > 0.0 && late_ratio < SEPARATION_RATIO * peak,
+    }
+}
+
+/// The simulator's ground truth at the end of a run (`cell-sim boards --truth`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Truth {
+    /// Length of the top layer slid off, m.
+    pub slid_m: f64,
+    /// Its end peeled off the coil.
+    pub separated: bool,
+    /// Its end reached the floor.
+    pub on_floor: bool,
+    /// Fraction of the logged time the gripper slipped over the layer while touching.
+    pub slip_fraction: f64,
+}
+
+/// Reads a ground-truth log (the header `cell-sim` writes, then rows) and returns its last state.
+pub fn read_truth(path: &Path) -> anyhow::Result<Truth> {
+    let text = std::fs::read_to_string(path).with_context(|| {
+        format!(
+            "cannot read the simulator's ground truth {}",
+            path.display()
+        )
+    })?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .with_context(|| format!("{}: no column {name}", path.display()))
+    };
+    let (c_slid, c_peeled, c_floor, c_touch, c_slip) = (
+        col("slid_m")?,
+        col("peeled")?,
+        col("on_floor")?,
+        col("touching")?,
+        col("slipping")?,
+    );
+    let mut last = None;
+    let (mut touching, mut slipping) = (0usize, 0usize);
+    for (k, line) in lines.enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() != header.len() {
+            // A row cut short by the simulator's exit.
+            continue;
+        }
+        let num = |c: usize| {
+            f[c].parse::<f64>().with_context(|| {
+                format!(
+                    "{} row {}: {:?} is not a number",
+                    path.display(),
+                    k + 2,
+                    f[c]
+                )
+            })
+        };
+        if num(c_touch)? > 0.5 {
+            touching += 1;
+            slipping += usize::from(num(c_slip)? > 0.5);
+        }
+        last = Some(Truth {
+            slid_m: num(c_slid)?,
+            separated: num(c_peeled)? > 0.5,
+            on_floor: num(c_floor)? > 0.5,
+            slip_fraction: 0.0,
+        });
+    }
+    let mut t = last.with_context(|| format!("{}: no rows", path.display()))?;
+    t.slip_fraction = slipping as f64 / touching.max(1) as f64;
+    Ok(t)
+}
+
+/// What a scrape did.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ScrapeOutcome {
+    /// The plan.
+    pub plan: ScrapePlan,
+    /// The board.
+    pub node: u8,
+    /// The run went to its end without a fault.
+    pub completed: bool,
+    /// Why not.
+    pub failure: Option<String>,
+    /// Regulation figures.
+    pub regulation: Regulation,
+    /// Separation judged from the wrench.
+    pub separation: SeparationEstimate,
+    /// The simulator's ground truth, when it was logged.
+    pub truth: Option<Truth>,
+    /// Faults and alarms.
+    pub alarms: Vec<String>,
+    /// Wrench telemetry.
+    pub wrench: Vec<WrenchPoint>,
+    /// Displacement telemetry.
+    pub displacement: Vec<DisplacementPoint>,
+}
+
+/// How to run a scrape.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScrapeOptions {
+    /// The wrist board.
+    pub node: NodeId,
+    /// The script.
+    pub plan: ScrapePlan,
+    /// On the virtual bus: ask the simulator for a fresh belt first.
+    pub simulated: bool,
+}
+
+/// Runs one scrape and returns what happened. Errors are bus problems, refusals or a missing
+/// board; a run that a fault stops is an `Ok` outcome with `completed: false` and the reason.
+pub fn scrape(
+    link: &mut Link,
+    opts: &ScrapeOptions,
+    progress: &mut dyn FnMut(&str),
+) -> anyhow::Result<ScrapeOutcome> {
+    let plan = opts.plan;
+    plan.check()?;
+    let node = opts.node;
+    let (_, hb) = link
+        .wait_for_board(BoardKind::WristFt, Some(node), Duration::from_secs(3))
+        .context("the wrist F/T board")?;
+    progress(&format!("wrist F/T board at node {node}, {:?}", hb.state));
+    if hb.state == BoardState::Fault {
+        link.command_ok(node, Message::ClearFault(ClearFault { reserved: 0 }))
+            .context("the board is in fault and does not clear")?;
+    }
+    if opts.simulated {
+        progress("simulator: a fresh belt on the bobbin");
+        link.send(
+            Message::SimControl(SimCommand::PlaceObject {
+                diameter_um: 0,
+                mass_mg: 0,
+                fixed: true,
+            }),
+            Destination::Node(node),
+        )?;
+    }
+    link.command_ok(
+        node,
+        Message::WristCommand(WristCommand::SetToolMass {
+            mass_kg: plan.tool_mass_kg,
+            com_sensor_m: plan.tool_com_sensor_m,
+        }),
+    )?;
+    link.command_ok(
+        node,
+        Message::WristCommand(WristCommand::SetAdmittanceGains(plan.gains)),
+    )?;
+    let mut out = ScrapeOutcome {
+        plan,
+        node: node.get(),
+        completed: false,
+        failure: None,
+        regulation: regulation(&plan, &[]),
+        separation: estimate_separation(&[]),
+        truth: None,
+        alarms: Vec::new(),
+        wrench: Vec::new(),
+        displacement: Vec::new(),
+    };
+    let started = Instant::now();
+    let t0 = link.elapsed_s();
+    let run = (|| -> anyhow::Result<()> {
+        let mut next_setpoint = 0.0;
+        let (mut tared, mut enabled, mut disabled) = (false, false, false);
+        let mut stop_at: Option<f64> = None;
+        let mut last_phase = Phase::Setup;
+        progress(&format!(
+            "[  0.000 s] setup: stage to {:.0} deg, tare at {:.1} s",
+            plan.theta_start_rad.to_degrees(),
+            plan.tare_at_s()
+        ));
+        loop {
+            let t = started.elapsed().as_secs_f64();
+            if t >= stop_at.unwrap_or(plan.duration_s()) {
+                break;
+            }
+            let phase = plan.phase(t);
+            if phase != last_phase {
+                last_phase = phase;
+                progress(&format!("[{t:7.3} s] {phase:?}"));
+            }
+            if t >= next_setpoint {
+                next_setpoint += SETPOINT_PERIOD_S;
+                link.send(
+                    Message::WristSetpoint(plan.setpoint(t)),
+                    Destination::Node(node),
+                )?;
+            }
+            if !tared && t >= plan.tare_at_s() {
+                tared = true;
+                link.command_ok(node, Message::WristCommand(WristCommand::Tare))?;
+            }
+            if !enabled && t >= plan.setup_s && stop_at.is_none() {
+                enabled = true;
+                link.command_ok(node, Message::WristCommand(WristCommand::EnableAdmittance))?;
+                progress(&format!(
+                    "[{t:7.3} s] admittance on, {} N towards the bobbin centre",
+                    plan.force_n
+                ));
+            }
+            if !disabled && t >= plan.release_at_s() && stop_at.is_none() {
+                disabled = true;
+                link.command_ok(node, Message::WristCommand(WristCommand::DisableAdmittance))?;
+                progress(&format!("[{t:7.3} s] admittance off"));
+            }
+            let Some(item) = link.next(Duration::from_millis(1))? else {
+                continue;
+            };
+            match item {
+                Incoming::Message(r, at) if r.id.source == node => {
+                    let ts = at - t0;
+                    match r.message {
+                        Message::WristWrench(w) => {
+                            let (force_n, torque_nm) = w.to_si();
+                            let p = WrenchPoint {
+                                t_s: ts,
+                                phase: plan.phase(ts),
+                                force_n,
+                                torque_nm,
+                            };
+                            if out.regulation.contact_s.is_none()
+                                && p.phase != Phase::Setup
+                                && p.normal_n() > CONTACT_N
+                            {
+                                out.regulation.contact_s = Some(ts);
+                                progress(&format!("[{ts:7.3} s] contact ({:.2} N)", p.normal_n()));
+                            }
+                            out.wrench.push(p);
+                        }
+                        Message::WristDisplacement(d) => {
+                            let (translation_m, rotation_rad) = d.to_si();
+                            out.displacement.push(DisplacementPoint {
+                                t_s: ts,
+                                translation_m,
+                                rotation_rad,
+                            });
+                        }
+                        _ => {}
+                    }
+                }
+                Incoming::Board(e) => {
+                    let ours = match &e {
+                        BoardEvent::Silent { node: n, .. } | BoardEvent::Fault { node: n, .. } => {
+                            *n == node
+                        }
+                        _ => false,
+                    };
+                    progress(&format!("!! {e}"));
+                    out.alarms.push(e.to_string());
+                    if ours && out.failure.is_none() {
+                        out.failure = Some(e.to_string());
+                        // The board has stopped its law and decays the displacement; keep
+                        // recording a little for the plot.
+                        stop_at = Some(t + 1.0);
+                    }
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    })();
+    if let Err(e) = run {
+        out.failure = Some(format!("{e:#}"));
+        // Whatever happened, leave the tool retracting.
+        let _ = link.command(node, Message::WristCommand(WristCommand::DisableAdmittance));
+    }
+    out.completed = out.failure.is_none();
+    out.regulation = regulation(&plan, &out.wrench);
+    out.separation = estimate_separation(&out.wrench);
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn point(t_s: f64, phase: Phase, tangential_n: f32, normal_n: f32) -> WrenchPoint {
+        WrenchPoint {
+            t_s,
+            phase,
+            force_n: [tangential_n, 0.0, -normal_n],
+            torque_nm: [0.0; 3],
+        }
+    }
+
+    #[test]
+    fn the_orientation_points_z_at_the_bobbin_axis_and_is_a_unit_quaternion() {
+        for deg in [-20.0f64, 0.0, 15.0, 45.0, 80.0] {
+            let q = orientation_world_sensor(deg.to_radians());
+            let n: f32 = q.iter().map(|c| c * c).sum();
+            assert!((n - 1.0).abs() < 1e-6);
+            let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                f64::from(q[0]),
+                f64::from(q[1]),
+                f64::from(q[2]),
+                f64::from(q[3]),
+            ));
+            let z = q * Vector3::z();
+            let (s, c) = deg.to_radians().sin_cos();
+            assert!((z - Vector3::new(c, 0.0, -s)).norm() < 1e-6, "{deg}: {z}");
+            assert!((q * Vector3::y() + Vector3::y()).norm() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn the_plan_runs_its_phases_in_order_and_the_force_starts_with_the_admittance() {
+        let p = ScrapePlan::default();
+        p.check().unwrap();
+        assert_eq!(p.phase(0.0), Phase::Setup);
+        assert_eq!(p.phase(p.setup_s + 0.01), Phase::Regulate);
+        assert_eq!(p.phase(p.scrape_start_s() + 0.01), Phase::Scrape);
+        assert_eq!(p.phase(p.release_at_s() - 0.01), Phase::Dwell);
+        assert_eq!(p.phase(p.release_at_s() + 0.01), Phase::Release);
+        assert_eq!(p.setpoint(0.5).to_si().0, [0.0; 3]);
+        assert!((p.setpoint(p.setup_s + 0.1).to_si().0[2] - 20.0).abs() < 0.01);
+        assert!(
+            (p.theta_rad(p.scrape_start_s() + p.scrape_s / 2.0) - 30f64.to_radians()).abs() < 1e-9
+        );
+        assert!((p.theta_rad(p.duration_s()) - p.theta_end_rad).abs() < 1e-12);
+        let bad = ScrapePlan { force_n: 80.0, ..p };
+        assert!(bad.check().unwrap_err().to_string().contains("0.5-60 N"));
+    }
+
+    #[test]
+    fn regulation_figures_of_a_known_response() {
+        let plan = ScrapePlan {
+            force_n: 20.0,
+            ..ScrapePlan::default()
+        };
+        let mut pts = Vec::new();
+        let mut t = 0.0;
+        while t < plan.duration_s() {
+            let ph = plan.phase(t);
+            // Contact 2 s after the start of the admittance; 30 N for a second, then 20 N.
+            let n = match ph {
+                Phase::Setup => 0.0,
+                Phase::Regulate if t < plan.setup_s + 2.0 => 0.0,
+                Phase::Regulate if t < plan.setup_s + 3.0 => 30.0,
+                Phase::Regulate | Phase::Dwell => 20.0,
+                Phase::Scrape => {
+                    20.0 + if (t * 100.0).round() as i64 % 2 == 0 {
+                        1.0
+                    } else {
+                        -1.0
+                    }
+                }
+                Phase::Release => 0.0,
+            };
+            pts.push(point(t, ph, 0.0, n));
+            t += 0.01;
+        }
+        let r = regulation(&plan, &pts);
+        assert!(
+            (r.contact_s.unwrap() - (plan.setup_s + 2.0)).abs() < 0.011,
+            "{r:?}"
+        );
+        assert!((r.settling_s.unwrap() - 1.0).abs() < 0.02, "{r:?}");
+        assert!((r.overshoot_pct - 50.0).abs() < 1e-3, "{r:?}");
+        assert!((r.scrape_rms_n - 1.0).abs() < 1e-3, "{r:?}");
+        assert!((r.scrape_mean_n - 20.0).abs() < 0.01, "{r:?}");
+        assert!((699..=701).contains(&r.scrape_samples));
+    }
+
+    #[test]
+    fn a_falling_friction_ratio_means_the_layer_came_off_a_steady_one_that_it_stayed() {
+        let plan = ScrapePlan::default();
+        let t0 = plan.scrape_start_s();
+        let run = |ratio: &dyn Fn(f64) -> f64| {
+            let pts: Vec<_> = (0..700)
+                .map(|k| {
+                    let s = f64::from(k) / 700.0;
+                    point(t0 + 7.0 * s, Phase::Scrape, (20.0 * ratio(s)) as f32, 20.0)
+                })
+                .collect();
+            estimate_separation(&pts)
+        };
+        // Slipping over a layer that stays: mu1 throughout.
+        let stays = run(&|s| if s < 0.1 { 4.3 * s } else { 0.43 });
+        assert!(!stays.separated, "{stays:?}");
+        // Carried: the stick peak, then down towards mu2 as the overhang's weight helps.
+        let comes_off = run(&|s| {
+            if s < 0.1 {
+                3.9 * s
+            } else {
+                0.39 - 0.1 * (s - 0.1) / 0.9
+            }
+        });
+        assert!(comes_off.separated, "{comes_off:?}");
+        assert!((comes_off.peak_ratio - 0.39).abs() < 0.01);
+        // No contact: nothing to judge.
+        assert!(!estimate_separation(&[]).separated);
+    }
+
+    #[test]
+    fn the_ground_truth_log_is_read_to_its_last_full_row() {
+        let dir = std::env::temp_dir().join(format!("cell-truth-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("truth.csv");
+        std::fs::write(
+            &p,
+            "t_s,normal_n,touching,slipping,slid_m,overhang_m,peeled,on_floor\n\
+             0.01,0,0,0,0,0.08,0,0\n1.00,20,1,1,0,0.08,0,0\n2.00,20,1,0,0.3,0.38,1,0\n3.00,0,0,0,0.58,0.66,1,1\n3.01,0,0",
+        )
+        .unwrap();
+        let t = read_truth(&p).unwrap();
+        assert_eq!((t.separated, t.on_floor), (true, true));
+        assert!((t.slid_m - 0.58).abs() < 1e-12 && (t.slip_fraction - 0.5).abs() < 1e-12);
+        std::fs::write(&p, "t_s,normal_n\n1,2\n").unwrap();
+        assert!(read_truth(&p)
+            .unwrap_err()
+            .to_string()
+            .contains("no column slid_m"));
+    }
+}
