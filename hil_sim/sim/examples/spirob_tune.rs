@@ -19,95 +19,35 @@ fn main() -> anyhow::Result<()> {
     let mut at: Option<[f64; 2]> = None;
     let mut ps = Vec::new();
     for a in std::env::args().skip(1) {
-        let (k, v) = a
-            .split_once('=')
-            .ok_or_else(|| anyhow::anyhow!("{a}: want name=value"))?;
+        let (k, v) = a.split_once('=').ok_or_else(|| anyhow::anyhow!("{a}: want name=value"))?;
         match k {
             "d" => ds = v.split(',').map(|x| x.parse()).collect::<Result<_, _>>()?,
-            "at" => {
-                let xy: Vec<f64> = v.split(',').map(|x| x.parse()).collect::<Result<_, _>>()?;
-                at = Some([xy[0], xy[1]]);
-            }
+            "at" => { let xy: Vec<f64> = v.split(',').map(|x| x.parse()).collect::<Result<_, _>>()?; at = Some([xy[0], xy[1]]); }
             _ => {
-                let spec = params::find_by_name(BoardKind::SpirobController, k)
-                    .ok_or_else(|| anyhow::anyhow!("no param {k}"))?;
-                let val = match spec.range {
-                    ParamRange::U32 { .. } => ParamValue::U32(v.parse()?),
-                    ParamRange::F32 { .. } => ParamValue::F32(v.parse()?),
-                    ParamRange::Bool => ParamValue::Bool(v.parse()?),
-                };
+                let spec = params::find_by_name(BoardKind::SpirobController, k).ok_or_else(|| anyhow::anyhow!("no param {k}"))?;
+                let val = match spec.range { ParamRange::U32 { .. } => ParamValue::U32(v.parse()?), ParamRange::F32 { .. } => ParamValue::F32(v.parse()?), ParamRange::Bool => ParamValue::Bool(v.parse()?) };
                 ps.push((k.to_string(), val));
             }
         }
     }
     let mut c = fresh(&ps)?;
     let thr = c.calibrate()?;
-    let s = c
-        .samples
-        .iter()
-        .filter(|s| s.state == SpirobState::Calibrating)
-        .count();
+    let s = c.samples.iter().filter(|s| s.state == SpirobState::Calibrating).count();
     println!("threshold {thr:?} (calibration {s} ms)");
     for d in ds {
         match at {
-            Some(p) => {
-                c.board
-                    .rig
-                    .set_object_specs(vec![fixed_object(d, 0.1, p)])?;
-                c.command(SpirobCommand::Pack)?;
-                c.run_ms(300)?;
-            }
+            Some(p) => { c.board.rig.set_object_specs(vec![fixed_object(d, 0.1, p)])?; c.command(SpirobCommand::Pack)?; c.run_ms(300)?; }
             None => c.place(d, 0.1, true)?,
         }
-        if let Ok(mu) = std::env::var("RELEASE").unwrap_or_default().parse::<f64>() {
-            c.release_when(Some(SpirobState::Grasping), mu);
-        }
-        let r = match c.run_command(
-            SpirobCommand::AutoGrasp,
-            SpirobState::Holding,
-            12000,
-            300,
-            1.0,
-        ) {
+        if let Ok(mu) = std::env::var("RELEASE").unwrap_or_default().parse::<f64>() { c.release_when(Some(SpirobState::Grasping), mu); }
+        let r = match c.run_command(SpirobCommand::AutoGrasp, SpirobState::Holding, 12000, 300, 1.0) {
             Ok(r) => r,
-            Err(e) => {
-                let s = c.samples.last().unwrap();
-                println!(
-                    "{:5.1} mm: {e} in {:?} F {:.1} T {:?}",
-                    d * 1e3,
-                    s.state,
-                    s.truth.contact_normal_n,
-                    s.truth.tension_n
-                );
-                c = fresh(&ps)?;
-                c.calibrate()?;
-                continue;
-            }
+            Err(e) => { let s = c.samples.last().unwrap(); println!("{:5.1} mm: {e} in {:?} F {:.1} T {:?}", d * 1e3, s.state, s.truth.contact_normal_n, s.truth.tension_n); c = fresh(&ps)?; c.calibrate()?; continue; }
         };
-        let load: f64 = std::env::var("LOAD")
-            .ok()
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(2.0);
-        let lt = if r.final_state == SpirobState::Holding {
-            c.load_test(load, 200, 800)
-                .map(|l| {
-                    format!(
-                        "load {load} N: moved {:.1} mm, {} units {:.1} N",
-                        l.displacement_m * 1e3,
-                        l.touching_units,
-                        l.contact_normal_n
-                    )
-                })
-                .unwrap_or_else(|e| format!("{e}"))
-        } else {
-            String::new()
-        };
+        let load: f64 = std::env::var("LOAD").ok().and_then(|s| s.parse().ok()).unwrap_or(2.0);
+        let lt = if r.final_state == SpirobState::Holding { c.load_test(load, 200, 800).map(|l| format!("load {load} N: moved {:.1} mm, {} units {:.1} N", l.displacement_m * 1e3, l.touching_units, l.contact_normal_n)).unwrap_or_else(|e| format!("{e}")) } else { String::new() };
         let f = |x: Option<f64>| x.map_or("-".into(), |t| format!("{t:.3}"));
-        let st: Vec<String> = r
-            .stages
-            .iter()
-            .map(|(s, t)| format!("{s:?}@{t:.2}"))
-            .collect();
+        let st: Vec<String> = r.stages.iter().map(|(s, t)| format!("{s:?}@{t:.2}")).collect();
         println!("{:5.1} mm touch {} >1N {} detect {} | {} | end {:?} units {} normal {:.1} N T {:.1}/{:.1}", d * 1e3, f(r.first_touch_s), f(r.force_level_s), f(r.detected_s), st.join(" "), r.final_state, r.end.touching_units, r.end.contact_normal_n, r.end.tension_n[0], r.end.tension_n[1]);
         println!("        {lt}");
     }

@@ -9,8 +9,8 @@ use cell_protocol::msg::{
     BoardKind, CommandAck, Message, ParamError, ParamSet, ParamValue, SimCommand, SpirobCommand,
     SpirobState, SpirobTelemetry, TimeSync,
 };
-use cell_protocol::node::{Receiver, Sender, DEFAULT_TRANSFER_TIMEOUT_US};
 use cell_protocol::params;
+use cell_protocol::node::{Receiver, Sender, DEFAULT_TRANSFER_TIMEOUT_US};
 use cell_protocol::transfer::Mtu;
 
 /// The board's node id in scenarios.
@@ -51,10 +51,7 @@ pub struct Run {
 impl Run {
     /// Entry time of the first visit of `state`.
     pub fn entered_s(&self, state: SpirobState) -> Option<f64> {
-        self.stages
-            .iter()
-            .find(|(s, _)| *s == state)
-            .map(|(_, t)| *t)
+        self.stages.iter().find(|(s, _)| *s == state).map(|(_, t)| *t)
     }
 }
 
@@ -272,7 +269,10 @@ impl Lockstep {
             .map(|s| s.truth)
             .unwrap_or_else(|| self.board.rig.truth());
         Ok(Run {
-            first_touch_s: samples.iter().find(|s| s.truth.touching_units > 0).map(rel),
+            first_touch_s: samples
+                .iter()
+                .find(|s| s.truth.touching_units > 0)
+                .map(rel),
             force_level_s: samples
                 .iter()
                 .find(|s| s.truth.contact_normal_n > level_n)
@@ -296,11 +296,7 @@ impl Lockstep {
         let body = self.board.rig.station_mut().body_mut();
         body.release_object(0, 0.0)
             .map_err(cell_physics::spirob_station::StationError::from)?;
-        let start = body
-            .objects()
-            .first()
-            .map(|o| o.centre_m)
-            .unwrap_or([0.0; 2]);
+        let start = body.objects().first().map(|o| o.centre_m).unwrap_or([0.0; 2]);
         let n = start[0].hypot(start[1]).max(1e-9);
         let dir = [start[0] / n, start[1] / n];
         for k in 0..ramp_ms + hold_ms {
@@ -316,9 +312,9 @@ impl Lockstep {
         let o = self.board.rig.station().objects().first().cloned();
         Ok(LoadTest {
             load_n,
-            displacement_m: o.as_ref().map_or(f64::INFINITY, |o| {
-                (o.centre_m[0] - start[0]).hypot(o.centre_m[1] - start[1])
-            }),
+            displacement_m: o
+                .as_ref()
+                .map_or(f64::INFINITY, |o| (o.centre_m[0] - start[0]).hypot(o.centre_m[1] - start[1])),
             touching_units: o.as_ref().map_or(0, |o| o.touching_units.len()),
             contact_normal_n: o.as_ref().map_or(0.0, |o| o.contact_normal_n),
         })
