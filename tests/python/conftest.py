@@ -74,3 +74,19 @@ def spirob_board(vbus):
     finally:
         proc.terminate()
         proc.wait(timeout=5)
+
+
+@pytest.fixture
+def wrist_board(vbus):
+    """A software wrist F/T board (node 20) with its scraping station on the virtual bus; yields the
+    bus port."""
+    proc = subprocess.Popen(
+        [str(binary("cell-sim")), "boards", "--wrist", "--quiet",
+         "--bus", f"socketcand://127.0.0.1:{vbus}/cell0"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    try:
+        yield vbus
+    finally:
+        proc.terminate()
+        proc.wait(timeout=5)

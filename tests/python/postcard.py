@@ -205,3 +205,17 @@ def decode_command_ack(payload: bytes) -> dict:
     kind, tid = r.u16(), r.u8()
     ok = r.varint(5) == 0
     return {"kind": kind, "transfer_id": tid, "result": "Ok" if ok else r.enum(REJECTIONS)}
+
+
+WRIST_COMMANDS = ["Tare", "SetAdmittanceGains", "SetToolMass", "EnableAdmittance",
+                  "DisableAdmittance"]
+
+
+def decode_wrist_wrench(payload: bytes) -> dict:
+    """wrist_wrench: six Le16 (two little-endian bytes each): force 0.01 N, torque 0.001 N m."""
+    r = Reader(payload)
+    force = [r.le16() * 0.01 for _ in range(3)]
+    torque = [r.le16() * 0.001 for _ in range(3)]
+    if not r.done():
+        raise ValueError("trailing bytes in wrist_wrench")
+    return {"force_n": force, "torque_nm": torque}
