@@ -40,6 +40,24 @@ struct BoardsArgs {
     /// to the simulated GM6020s and to --bus. `cell` drives it as it drives the software board.
     #[arg(long, value_name = "ELF", conflicts_with = "spirob")]
     qemu_spirob: Option<std::path::PathBuf>,
+    /// The wrist F/T station: the wrist board (node --wrist-node) with its six-gauge sensor on a
+    /// Cartesian stage scraping the paper's bobbin; the stage follows the host's wrist setpoints.
+    #[arg(long)]
+    wrist: bool,
+    /// Node id of the wrist board.
+    #[arg(long, default_value_t = 20)]
+    wrist_node: u8,
+    /// Write the wrist station's ground truth (normal force, slip, the top layer's slid length,
+    /// whether it separated) to this CSV file at 100 Hz; `cell belt scrape` reads it to check its
+    /// own estimate from the F/T telemetry.
+    #[arg(long, requires = "wrist")]
+    truth: Option<std::path::PathBuf>,
+    /// The gripper station: the gripper board (node --gripper-node) with one GM6020.
+    #[arg(long)]
+    gripper: bool,
+    /// Node id of the gripper board.
+    #[arg(long, default_value_t = 30)]
+    gripper_node: u8,
     /// Seed of the sensor noise.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -102,8 +120,33 @@ fn run_boards(a: BoardsArgs) -> anyhow::Result<()> {
             params,
         )?));
     }
+    if a.wrist {
+        let node = NodeId::new(a.wrist_node)
+            .map_err(|e| anyhow::anyhow!("--wrist-node {}: {e}", a.wrist_node))?;
+        let params = cell_sim::boards::wrist::WristStationParams::seeded(a.seed);
+        let mut board = cell_sim::boards::wrist::WristSimBoard::new(node, NodeId::HOST, params)?;
+        if let Some(path) = &a.truth {
+            let file = std::fs::File::create(path)
+                .with_context(|| format!("--truth {}: cannot create it", path.display()))?;
+            board.log_truth_to(Box::new(std::io::BufWriter::new(file)))?;
+        }
+        boards.push(Box::new(board));
+    }
+    if a.gripper {
+        let node = NodeId::new(a.gripper_node)
+            .map_err(|e| anyhow::anyhow!("--gripper-node {}: {e}", a.gripper_node))?;
+        let params = cell_physics::gripper::GripperParams {
+            seed: a.seed,
+            ..Default::default()
+        };
+        boards.push(Box::new(cell_sim::boards::gripper::GripperSimBoard::new(
+            node,
+            NodeId::HOST,
+            params,
+        )?));
+    }
     if boards.is_empty() {
-        anyhow::bail!("no board chosen: give --spirob or --qemu-spirob ELF");
+        anyhow::bail!("no board chosen: give --spirob (or --qemu-spirob ELF), --wrist and/or --gripper");
     }
     let mut bus = cell_transport::open(&a.bus)?;
     eprintln!(
