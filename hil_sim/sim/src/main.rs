@@ -146,7 +146,9 @@ fn run_boards(a: BoardsArgs) -> anyhow::Result<()> {
         )?));
     }
     if boards.is_empty() {
-        anyhow::bail!("no board chosen: give --spirob (or --qemu-spirob ELF), --wrist and/or --gripper");
+        anyhow::bail!(
+            "no board chosen: give --spirob (or --qemu-spirob ELF), --wrist and/or --gripper"
+        );
     }
     let mut bus = cell_transport::open(&a.bus)?;
     eprintln!(
