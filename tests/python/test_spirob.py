@@ -3,55 +3,30 @@ state sequence in the telemetry — decoded here, independently of the Rust code
 
 import time
 
-import can
+from cellbus import BoardLink
+from postcard import SPIROB_COMMANDS, decode_command_ack, decode_heartbeat, decode_spirob_telemetry, varint
 
-from postcard import (SPIROB_COMMANDS, Reassembler, cell_id, decode_command_ack, decode_heartbeat,
-                      decode_spirob_telemetry, frames, varint)
-
-BOARD, ME = 10, 5
+BOARD = 10
 KIND_COMMAND, KIND_SIM, KIND_TELEMETRY, KIND_HEARTBEAT, KIND_ACK = 0x200, 0x7F0, 0x100, 0x300, 0x2F0
 
 
-class Station:
+class Station(BoardLink):
     def __init__(self, port: int):
-        self.bus = can.Bus(interface="socketcand", host="127.0.0.1", port=port, channel="cell0")
-        self.rx = Reassembler()
-        self.tid = {}
+        super().__init__(port, BOARD)
         self.states, self.acks, self.heartbeats = [], [], []
-
-    def send(self, kind: int, priority: int, payload: bytes):
-        tid = self.tid.get(kind, 0)
-        self.tid[kind] = (tid + 1) % 32
-        for data in frames(payload, tid):
-            self.bus.send(can.Message(arbitration_id=cell_id(priority, kind, BOARD, ME),
-                                      is_extended_id=True, data=data))
 
     def command(self, name: str, arg: bytes = b""):
         self.send(KIND_COMMAND, 4, varint(SPIROB_COMMANDS.index(name)) + arg)
 
-    def poll(self, seconds: float):
-        end = time.time() + seconds
-        while time.time() < end:
-            m = self.bus.recv(timeout=0.05)
-            if m is None or m.is_error_frame or not m.is_extended_id:
-                continue
-            kind, src = (m.arbitration_id >> 14) & 0xFFF, m.arbitration_id & 0x7F
-            if src != BOARD:
-                continue
-            try:
-                payload = self.rx.accept(m.arbitration_id, bytes(m.data))
-            except ValueError:
-                continue
-            if payload is None:
-                continue
-            if kind == KIND_TELEMETRY:
-                s = decode_spirob_telemetry(payload)["state"]
-                if not self.states or self.states[-1] != s:
-                    self.states.append(s)
-            elif kind == KIND_HEARTBEAT:
-                self.heartbeats.append(decode_heartbeat(payload))
-            elif kind == KIND_ACK:
-                self.acks.append(decode_command_ack(payload))
+    def handle(self, kind: int, payload: bytes):
+        if kind == KIND_TELEMETRY:
+            s = decode_spirob_telemetry(payload)["state"]
+            if not self.states or self.states[-1] != s:
+                self.states.append(s)
+        elif kind == KIND_HEARTBEAT:
+            self.heartbeats.append(decode_heartbeat(payload))
+        elif kind == KIND_ACK:
+            self.acks.append(decode_command_ack(payload))
 
     def wait_state(self, state: str, timeout: float) -> bool:
         end = time.time() + timeout
@@ -88,4 +63,4 @@ def test_heartbeats_then_a_commanded_grasp(spirob_board):
         assert seq == ["Reaching", "Wrapping", "Grasping", "Holding"], st.states
         assert all(a["result"] == "Ok" for a in st.acks if a["kind"] == KIND_COMMAND), st.acks
     finally:
-        st.bus.shutdown()
+        st.close()

@@ -6,15 +6,13 @@ import json
 import math
 import time
 
-import can
-
+from cellbus import BoardLink
 from conftest import GOLDEN
-from postcard import (WRIST_COMMANDS, Reassembler, cell_id, decode_command_ack, decode_heartbeat,
-                      decode_wrist_wrench, frames, varint)
+from postcard import WRIST_COMMANDS, decode_command_ack, decode_heartbeat, decode_wrist_wrench, varint
 
-BOARD, ME, BROADCAST = 20, 5, 0x7F
-KIND_TIME_SYNC, KIND_WRENCH, KIND_COMMAND, KIND_ACK, KIND_HEARTBEAT = 0x020, 0x111, 0x210, 0x2F0, 0x300
-PRIO_CONTROL, PRIO_COMMAND = 2, 4
+BOARD = 20
+KIND_WRENCH, KIND_COMMAND, KIND_ACK, KIND_HEARTBEAT = 0x111, 0x210, 0x2F0, 0x300
+PRIO_COMMAND = 4
 
 
 def test_the_wrench_decoder_reads_the_golden_vector():
@@ -26,52 +24,21 @@ def test_the_wrench_decoder_reads_the_golden_vector():
     assert [round(t * 1000) for t in w["torque_nm"]] == v["value"]["torque_mnm"]
 
 
-class Wrist:
+class Wrist(BoardLink):
     def __init__(self, port: int):
-        self.bus = can.Bus(interface="socketcand", host="127.0.0.1", port=port, channel="cell0")
-        self.rx = Reassembler()
-        self.tid = {}
-        self.t0 = time.time()
-        self.next_sync = 0.0
+        super().__init__(port, BOARD, keep_alive=True)
         self.wrenches, self.acks, self.heartbeats = [], [], []
 
-    def send(self, kind: int, priority: int, dest: int, payload: bytes):
-        tid = self.tid.get(kind, 0)
-        self.tid[kind] = (tid + 1) % 32
-        for data in frames(payload, tid):
-            self.bus.send(can.Message(arbitration_id=cell_id(priority, kind, dest, ME),
-                                      is_extended_id=True, data=data))
-
     def command(self, name: str, arg: bytes = b""):
-        self.send(KIND_COMMAND, PRIO_COMMAND, BOARD, varint(WRIST_COMMANDS.index(name)) + arg)
+        self.send(KIND_COMMAND, PRIO_COMMAND, varint(WRIST_COMMANDS.index(name)) + arg)
 
-    def poll(self, seconds: float):
-        """Reads for `seconds`, keeping the board's host alive with a 100 Hz time sync."""
-        end = time.time() + seconds
-        while time.time() < end:
-            now = time.time()
-            if now >= self.next_sync:
-                self.next_sync = now + 0.01
-                us = int((now - self.t0) * 1e6) & 0xFFFFFFFF
-                self.send(KIND_TIME_SYNC, PRIO_CONTROL, BROADCAST, varint(us))
-            m = self.bus.recv(timeout=0.005)
-            if m is None or m.is_error_frame or not m.is_extended_id:
-                continue
-            kind, src = (m.arbitration_id >> 14) & 0xFFF, m.arbitration_id & 0x7F
-            if src != BOARD:
-                continue
-            try:
-                payload = self.rx.accept(m.arbitration_id, bytes(m.data))
-            except ValueError:
-                continue
-            if payload is None:
-                continue
-            if kind == KIND_WRENCH:
-                self.wrenches.append((time.time(), decode_wrist_wrench(payload)))
-            elif kind == KIND_HEARTBEAT:
-                self.heartbeats.append(decode_heartbeat(payload))
-            elif kind == KIND_ACK:
-                self.acks.append(decode_command_ack(payload))
+    def handle(self, kind: int, payload: bytes):
+        if kind == KIND_WRENCH:
+            self.wrenches.append((time.time(), decode_wrist_wrench(payload)))
+        elif kind == KIND_HEARTBEAT:
+            self.heartbeats.append(decode_heartbeat(payload))
+        elif kind == KIND_ACK:
+            self.acks.append(decode_command_ack(payload))
 
 
 def norm(v):
@@ -107,4 +74,4 @@ def test_tare_takes_the_tool_weight_and_bias_out_of_the_wrench_telemetry(wrist_b
         assert max(t) < 0.03, t
         assert sum(f) / len(f) < 0.15, f
     finally:
-        w.bus.shutdown()
+        w.close()
