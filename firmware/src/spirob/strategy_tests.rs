@@ -219,6 +219,14 @@ fn feather_mode_retracts_on_contact() {
     r.current_a[1] = 0.2;
     r.run(200);
     assert_eq!(r.c.state(), SpirobState::Retracting);
+    assert!(r.c.contact());
+    // Wound back up: packed again, and the contact of this run is over (the next run's telemetry
+    // must not start with it).
+    r.counts_per_ms = [counts_per_ms(0.05), -counts_per_ms(0.05)];
+    r.current_a[1] = 0.01;
+    r.run(2000);
+    assert_eq!(r.c.state(), SpirobState::Packing);
+    assert!(!r.c.contact());
 }
 
 #[test]

@@ -147,10 +147,7 @@ fn wait_state(
                         });
                         progress(&format!("[{:7.3} s] {:?}", p.t_s, tm.state));
                     }
-                    // A contact counts once this run's reach has begun (the flag of a previous run may
-                    // still be up in the first frames).
-                    let reached = out.stages.iter().any(|s| s.state == SpirobState::Reaching);
-                    if tm.contact && reached && out.contact_s.is_none() {
+                    if tm.contact && out.contact_s.is_none() {
                         out.contact_s = Some(p.t_s);
                         progress(&format!(
                             "[{:7.3} s] contact detected (right motor {:.3} A)",
