@@ -159,25 +159,6 @@ impl SpirobRig {
         self.feather = feather;
     }
 
-    /// A point of the free reach's tip path, `fraction` (0..1) of the way along it by path length:
-    /// where a feather (or anything the tip should meet) goes. Base frame, m.
-    pub fn tip_path_point_m(&self, fraction: f64) -> [f64; 2] {
-        let path = &self.reach.tip_path_m;
-        let total: f64 = path
-            .windows(2)
-            .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
-            .sum();
-        let goal = total * fraction.clamp(0.0, 1.0);
-        let mut along = 0.0;
-        for w in path.windows(2) {
-            along += (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
-            if along >= goal {
-                return w[1];
-            }
-        }
-        path.last().copied().unwrap_or([0.0; 2])
-    }
-
     /// Applies a simulator command from the bus.
     pub fn sim_command(&mut self, cmd: SimCommand) -> Result<(), RigError> {
         match cmd {
