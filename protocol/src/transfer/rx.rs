@@ -711,9 +711,12 @@ mod tests {
                 if let Ok(Some(t)) = rx.accept(f, 0) {
                     let got = t.payload.to_vec();
                     let ok = got.len() >= p.len() && got[..p.len()] == p[..] && got[p.len()..].iter().all(|&b| b == 0);
-                    // A single-frame transfer has no CRC: a flipped bit there is delivered (the payload
-                    // decoder and the application's range checks are the next line of defence).
-                    let single = frames.len() == 1 || len < mtu.bytes();
+                    // A single-frame transfer has no CRC: a flipped bit there is delivered (CAN's own
+                    // frame CRC, the payload decoder and the application's range checks are the
+                    // lines of defence). That includes the first frame of a longer transfer whose
+                    // flipped tail bit made it a start-and-end frame.
+                    let sot_eot = TAIL_SOT | TAIL_EOT;
+                    let single = f.data().last().is_some_and(|t| t & sot_eot == sot_eot);
                     prop_assert!(ok || (corrupted && single), "delivered {:?} for {:?}", got, p);
                 }
             }
