@@ -126,11 +126,7 @@ fn wrist_run() -> Stats {
     };
     let mut sink = Sink(0);
     let mut t_us = 0u64;
-    let gains = AdmittanceGains {
-        mass: [0.0, 0.0, 2000.0, 0.0, 0.0, 0.0],
-        damping: [0.0, 0.0, 1600.0, 0.0, 0.0, 0.0],
-        stiffness: [0.0, 0.0, 20.0, 0.0, 0.0, 0.0],
-    };
+    let gains = AdmittanceGains::PAPER;
     let setpoint = Message::WristSetpoint(WristSetpoint::from_si(
         [0.0, 0.0, 20.0],
         [0.0; 3],

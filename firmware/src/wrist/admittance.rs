@@ -94,16 +94,6 @@ fn axis_gains(g: &AdmittanceGains, i: usize) -> (f32, f32, f32) {
     )
 }
 
-/// The paper's scraping gains (section VI-B): M = 2000, D = 1600, K = 20 on the normal axis (sensor
-/// z, the tool's approach direction); every other axis stiff.
-pub fn paper_gains() -> AdmittanceGains {
-    AdmittanceGains {
-        mass: [0.0, 0.0, 2000.0, 0.0, 0.0, 0.0],
-        damping: [0.0, 0.0, 1600.0, 0.0, 0.0, 0.0],
-        stiffness: [0.0, 0.0, 20.0, 0.0, 0.0, 0.0],
-    }
-}
-
 fn laws(gains: &AdmittanceGains, dt_s: f32) -> Result<[Option<Law>; AXES], GainError> {
     let mut out = [None; AXES];
     for (i, slot) in out.iter_mut().enumerate() {
@@ -269,7 +259,7 @@ mod tests {
     /// The discrete response to a 20 N step equals the continuous solution at every sample.
     #[test]
     fn free_space_step_response_is_the_continuous_one() {
-        let mut a = Admittance::new(paper_gains(), 1e-3).unwrap();
+        let mut a = Admittance::new(AdmittanceGains::PAPER, 1e-3).unwrap();
         let (m, d, k) = (2000.0f64, 1600.0f64, 20.0f64);
         let wn = (k / m).sqrt();
         let zeta = d / (2.0 * (k * m).sqrt());
@@ -299,7 +289,7 @@ mod tests {
 
     #[test]
     fn rate_and_displacement_limits_hold_and_report() {
-        let mut a = Admittance::new(paper_gains(), 1e-3).unwrap();
+        let mut a = Admittance::new(AdmittanceGains::PAPER, 1e-3).unwrap();
         let l = Limits {
             max_translation_m: 0.01,
             max_speed_m_s: 0.005,
@@ -327,16 +317,16 @@ mod tests {
 
     #[test]
     fn bad_gains_are_refused_whole_and_stiff_axes_are_zero() {
-        let mut a = Admittance::new(paper_gains(), 1e-3).unwrap();
-        let mut g = paper_gains();
+        let mut a = Admittance::new(AdmittanceGains::PAPER, 1e-3).unwrap();
+        let mut g = AdmittanceGains::PAPER;
         g.damping[4] = -1.0;
         assert_eq!(a.set_gains(g), Err(GainError::BadGain(4)));
         g.damping[4] = f32::NAN;
         assert_eq!(a.set_gains(g), Err(GainError::BadGain(4)));
-        assert_eq!(a.gains(), paper_gains());
+        assert_eq!(a.gains(), AdmittanceGains::PAPER);
         assert!(a.compliant(2) && !a.compliant(0));
         // Rotation about z compliant: J = 0.5, L = 2, C = 1 -> steady state T / C.
-        let mut g = paper_gains();
+        let mut g = AdmittanceGains::PAPER;
         g.mass[5] = 0.5;
         g.damping[5] = 2.0;
         g.stiffness[5] = 1.0;

@@ -178,7 +178,7 @@ impl WristBoard {
             settings.cutoff_hz,
             DT_S,
         );
-        let law = Admittance::new(admittance::paper_gains(), DT_S)
+        let law = Admittance::new(cell_protocol::msg::AdmittanceGains::PAPER, DT_S)
             .map_err(|_| ConfigError::BadCalibration)?;
         Ok(WristBoard {
             core,

@@ -357,7 +357,7 @@ fn estop_freezes_and_bad_setpoints_and_gains_are_refused() {
     r.setpoint(300.0);
     assert!((r.board.desired()[2] - 60.0).abs() < 1e-3);
 
-    let mut g: AdmittanceGains = admittance::paper_gains();
+    let mut g: AdmittanceGains = AdmittanceGains::PAPER;
     g.stiffness[2] = -20.0;
     assert_eq!(
         r.command(WristCommand::SetAdmittanceGains(g)),

@@ -33,6 +33,22 @@ pub struct AdmittanceGains {
     pub stiffness: [f32; 6],
 }
 
+impl AdmittanceGains {
+    /// The belt paper's gains (section VI-B): M = 2000 kg, D = 1600 N s/m, K = 20 N/m on the normal
+    /// axis (sensor z, the approach direction), every other axis stiff (M = 0: no displacement). In
+    /// free space `omega_n = sqrt(K / M) = 0.1 rad/s` and
+    /// `zeta = D / (2 sqrt(K M)) = 4`: the tool creeps towards the coil at about `F_d / D` (12.5 mm/s
+    /// at 20 N). In contact the coil's stiffness `k_c` adds to K (eq. 2 with `F_e = -k_c x`): with
+    /// the simulated sponge and layers (2000 N/m) `omega_n = 1.0 rad/s`, `zeta = 0.40`, the 5 % band
+    /// is reached in about `3 / (zeta omega_n) = 7.5 s`, and the steady force is
+    /// `F_d k_c / (K + k_c)`, 99 % of the target measured from where the contact began.
+    pub const PAPER: AdmittanceGains = AdmittanceGains {
+        mass: [0.0, 0.0, 2000.0, 0.0, 0.0, 0.0],
+        damping: [0.0, 0.0, 1600.0, 0.0, 0.0, 0.0],
+        stiffness: [0.0, 0.0, 20.0, 0.0, 0.0, 0.0],
+    };
+}
+
 /// A command to the wrist board, answered by a `CommandAck`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, MaxSize)]
 #[cfg_attr(test, derive(proptest_derive::Arbitrary))]

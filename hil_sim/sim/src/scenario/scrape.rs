@@ -61,7 +61,7 @@ impl Default for ScrapePlan {
             scrape_s: 7.0,
             dwell_s: 0.5,
             release_s: 4.0,
-            gains: cell_firmware::wrist::admittance::paper_gains(),
+            gains: AdmittanceGains::PAPER,
             tool: (0.6, [0.0, 0.005, 0.06]),
         }
     }

@@ -47,21 +47,6 @@ pub const SETTLING_BAND: f64 = 0.05;
 /// (see [`estimate_separation`]).
 pub const SEPARATION_RATIO: f64 = 0.85;
 
-/// The paper's admittance gains (section VI-B): M = 2000 kg, D = 1600 N s/m, K = 20 N/m on the normal
-/// axis (z), the other axes off. In free space that is `omega_n = sqrt(K / M) = 0.1 rad/s` and
-/// `zeta = D / (2 sqrt(K M)) = 4`: the tool creeps towards the coil at about `F_d / D` (12.5 mm/s at
-/// 20 N). In contact the coil's stiffness `k_c` adds to K (eq. 2 with `F_e = -k_c x`): with the
-/// simulated sponge and layers (2000 N/m) `omega_n = 1.0 rad/s`, `zeta = 0.40`, the 5 % band is
-/// reached in about `3 / (zeta omega_n) = 7.5 s`, and the steady force is `F_d k_c / (K + k_c)`,
-/// 99 % of the target measured from where the contact began.
-pub fn paper_gains() -> AdmittanceGains {
-    AdmittanceGains {
-        mass: [0.0, 0.0, 2000.0, 0.0, 0.0, 0.0],
-        damping: [0.0, 0.0, 1600.0, 0.0, 0.0, 0.0],
-        stiffness: [0.0, 0.0, 20.0, 0.0, 0.0, 0.0],
-    }
-}
-
 /// The host's script.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct ScrapePlan {
@@ -91,7 +76,7 @@ pub struct ScrapePlan {
 }
 
 impl Default for ScrapePlan {
-    /// The paper's scrape: 20 N with [`paper_gains`], 45 to 15 deg in 7 s after 11 s of approach and
+    /// The paper's scrape: 20 N with [`AdmittanceGains::PAPER`], 45 to 15 deg in 7 s after 11 s of approach and
     /// regulation; the simulated station's tool (0.6 kg, centre of mass 6 cm out).
     fn default() -> Self {
         ScrapePlan {
@@ -103,7 +88,7 @@ impl Default for ScrapePlan {
             scrape_s: 7.0,
             dwell_s: 0.5,
             release_s: 3.0,
-            gains: paper_gains(),
+            gains: AdmittanceGains::PAPER,
             tool_mass_kg: 0.6,
             tool_com_sensor_m: [0.0, 0.005, 0.06],
         }
