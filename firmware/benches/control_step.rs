@@ -135,6 +135,20 @@ fn wrist_run() -> Stats {
     let feed = |board: &mut WristBoard, host: &mut Sender, m: Message, t: u64, s: &mut Sink| {
         deliver(host, node, &m, |f| board.on_cell_frame(f, t, s));
     };
+    // Ticks in free space with the host's 100 Hz time sync.
+    let mut run_free =
+        |board: &mut WristBoard, host: &mut Sender, t_us: &mut u64, ticks: u32, s: &mut Sink| {
+            for k in 0..ticks {
+                if k % 10 == 0 {
+                    let m = Message::TimeSync(TimeSync {
+                        host_time_us: *t_us as u32,
+                    });
+                    feed(board, host, m, *t_us, s);
+                }
+                board.tick(*t_us, &mut free, s);
+                *t_us += 1000;
+            }
+        };
     feed(
         &mut board,
         &mut host,
@@ -142,16 +156,7 @@ fn wrist_run() -> Stats {
         0,
         &mut sink,
     );
-    for k in 0..200 {
-        if k % 10 == 0 {
-            let m = Message::TimeSync(TimeSync {
-                host_time_us: t_us as u32,
-            });
-            feed(&mut board, &mut host, m, t_us, &mut sink);
-        }
-        board.tick(t_us, &mut free, &mut sink);
-        t_us += 1000;
-    }
+    run_free(&mut board, &mut host, &mut t_us, 200, &mut sink);
     feed(
         &mut board,
         &mut host,
@@ -159,16 +164,7 @@ fn wrist_run() -> Stats {
         t_us,
         &mut sink,
     );
-    for k in 0..300 {
-        if k % 10 == 0 {
-            let m = Message::TimeSync(TimeSync {
-                host_time_us: t_us as u32,
-            });
-            feed(&mut board, &mut host, m, t_us, &mut sink);
-        }
-        board.tick(t_us, &mut free, &mut sink);
-        t_us += 1000;
-    }
+    run_free(&mut board, &mut host, &mut t_us, 300, &mut sink);
     feed(
         &mut board,
         &mut host,
