@@ -14,7 +14,9 @@ fn main() {
     println!("cargo:rerun-if-changed={golden}");
     let text = std::fs::read_to_string(golden).expect("protocol/golden/vectors.json");
     let json: serde_json::Value = serde_json::from_str(&text).expect("golden vectors are JSON");
-    let mut src = String::from("/// (name, payload, frames as (29-bit id, data)) from protocol/golden/vectors.json.\n");
+    let mut src = String::from(
+        "/// (name, payload, frames as (29-bit id, data)) from protocol/golden/vectors.json.\n",
+    );
     src.push_str("pub const EXPECTED: &[(&str, &[u8], &[(u32, &[u8])])] = &[\n");
     let hex = |s: &str| -> String {
         (0..s.len())
@@ -28,7 +30,12 @@ fn main() {
         let mut frames = String::new();
         for f in v["frames"].as_array().unwrap() {
             let id = u32::from_str_radix(f["id"].as_str().unwrap(), 16).unwrap();
-            write!(frames, "(0x{id:08X}, &[{}]),", hex(f["data"].as_str().unwrap())).unwrap();
+            write!(
+                frames,
+                "(0x{id:08X}, &[{}]),",
+                hex(f["data"].as_str().unwrap())
+            )
+            .unwrap();
         }
         writeln!(src, "    ({name:?}, &[{payload}], &[{frames}]),").unwrap();
     }

@@ -4,7 +4,7 @@
 use board_support::board::{leds, Board, CanPort, Leds, NoBus, NodeOnly};
 use board_support::can::{accepts, cell_filters, BitTiming, TimingError, ONE_MBIT_AT_45_MHZ};
 use board_support::cost::{counts_to_insn, TickCost};
-use board_support::serial::{Serial, SlcanPort};
+use board_support::serial::{Serial, SlcanPort, TwoLanes};
 use board_support::slcan::{self, Decoder, Line, SlcanError, MAX_LINE};
 use cell_firmware::io::TxFull;
 use cell_firmware::node::NodeConfig;
@@ -292,4 +292,39 @@ fn slcan_port_backs_up_then_refuses() {
     assert!(!p.sending());
     assert!(p.try_send(&f).is_ok());
     assert_eq!(p.stats().frames_out, 2);
+}
+
+#[test]
+fn two_lanes_send_on_the_first_and_receive_from_both_in_turn() {
+    let (a, _) = wire(b"t2051AA\rt2051AB\r", 1000);
+    let (b, _) = wire(b"t2061BA\rt2061BB\r", 1000);
+    let mut bus: TwoLanes<SlcanPort<Wire, 64>, SlcanPort<Wire, 64>> =
+        TwoLanes::new(SlcanPort::new(a), SlcanPort::new(b));
+    let got: Vec<u8> = std::iter::from_fn(|| bus.try_recv())
+        .map(|f| f.data()[0])
+        .collect();
+    // Alternating, so a busy lane cannot starve the other; all four frames, none twice.
+    assert_eq!(got, [0xAA, 0xBA, 0xAB, 0xBB]);
+    let f = CanFrame::new(CanId::Standard(0x1FF), &[1, 2]).unwrap();
+    bus.try_send(&f).unwrap();
+    assert_eq!(bus.first.serial().tx, b"C\rS8\rO\rt1FF20102\r");
+    // The second lane only carries its adapter set-up, which its own pump sends.
+    assert!(bus.second.serial().tx.is_empty());
+    bus.second.pump();
+    assert_eq!(bus.second.serial().tx, b"C\rS8\rO\r");
+    assert_eq!(
+        bus.first.stats().frames_in + bus.second.stats().frames_in,
+        4
+    );
+}
+
+#[test]
+fn two_lanes_drain_one_lane_when_the_other_is_quiet() {
+    let (a, _) = wire(b"", 1000);
+    let (b, _) = wire(b"t2061BA\rt2061BB\r", 1000);
+    let mut bus: TwoLanes<SlcanPort<Wire, 64>, SlcanPort<Wire, 64>> =
+        TwoLanes::new(SlcanPort::new(a), SlcanPort::new(b));
+    assert_eq!(bus.try_recv().map(|f| f.data()[0]), Some(0xBA));
+    assert_eq!(bus.try_recv().map(|f| f.data()[0]), Some(0xBB));
+    assert_eq!(bus.try_recv(), None);
 }

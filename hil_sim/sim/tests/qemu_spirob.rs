@@ -38,8 +38,10 @@ const BUDGET: f64 = 0.10;
 const CPI_BOUND: f64 = 2.0;
 
 const OBJECT_DIAMETER_M: f64 = 0.03;
-/// Image ticks per second of wall-clock time the grasp scenario needs (1 kHz is real time).
-const MIN_TICK_RATE: f64 = 950.0;
+/// Image ticks per second of wall-clock time below which the grasp scenario is not tried (1 kHz is
+/// real time; at 700 the board's 100 Hz telemetry still comes every 14 ms, well inside the host's
+/// 50 ms rule).
+const MIN_TICK_RATE: f64 = 700.0;
 
 fn elf() -> PathBuf {
     std::env::var_os("CELL_QEMU_SPIROB_ELF")
@@ -154,19 +156,23 @@ fn qemu_board_grasps_as_the_software_board_does() {
     let mut qemu = QemuSpirob::start(config, cell_transport::open(&url).expect("bridge's bus"))
         .expect("QEMU board");
     // Real time is a precondition of the scenario (the host declares a board silent after 50 ms):
-    // a machine whose QEMU cannot run the image at ~1 kHz cannot run this test (see
-    // firmware/boards/README.md, "Known limit"); the cost test below does not need it.
-    let warm = std::time::Instant::now();
-    std::thread::sleep(Duration::from_millis(1500));
+    // a machine whose QEMU runs the image far below 1 kHz cannot run this test (firmware/boards/README.md,
+    // "Throughput"; `cargo run -p cell-sim --example qemu_rate` measures it); the cost test below
+    // does not need it. Between MIN_TICK_RATE and 1000 the image runs a little slower than real time,
+    // which the host tolerates (telemetry every 10 ticks, the 50 ms rule).
+    std::thread::sleep(Duration::from_millis(500));
+    let warm = qemu.mark();
+    std::thread::sleep(Duration::from_millis(1000));
     let warm_rate = qemu.tick_rate(warm);
+    eprintln!("QEMU runs the image at {warm_rate:.0} ticks/s after boot");
     if warm_rate < MIN_TICK_RATE {
         eprintln!(
             "SKIPPED qemu_board_grasps_as_the_software_board_does: QEMU runs the image at {warm_rate:.0} ticks/s here \
-             (UART bytes delivered too slowly on this machine), below the {MIN_TICK_RATE:.0} ticks/s real time needs"
+             (UART bytes delivered too slowly on this machine), below the {MIN_TICK_RATE:.0} ticks/s the host's 50 ms rule needs"
         );
         return;
     }
-    let started = std::time::Instant::now();
+    let started = qemu.mark();
     let fil = {
         let mut link = Link::open(&url).expect("host link");
         let mut say = |l: &str| eprintln!("  [QEMU board] {l}");
@@ -299,6 +305,7 @@ fn qemu_board_tick_cost_while_calibrating() {
     );
     let mut states = Vec::new();
     let started = std::time::Instant::now();
+    let mark = qemu.mark();
     send(&mut host, &heartbeat(0), Destination::Broadcast);
     // As the host's station driver does: Pack, then Calibrate (again each second until the board
     // reports Active); then at least 1000 ticks (or 60 s), the host heartbeat at 10 Hz meanwhile.
@@ -341,7 +348,7 @@ fn qemu_board_tick_cost_while_calibrating() {
             }
         }
     }
-    let rate = qemu.tick_rate(started);
+    let rate = qemu.tick_rate(mark);
     let cost = qemu
         .tick_cost()
         .expect("the image printed no tick-cost line");

@@ -25,6 +25,18 @@ pub fn start(syst: &mut SYST) {
     syst.enable_counter();
 }
 
+/// Stops the counter (the tick stays off until [`resume`]).
+pub fn pause(syst: &mut SYST) {
+    syst.disable_counter();
+}
+
+/// Restarts the counter for a full period: the next tick is 1 ms from now.
+pub fn resume(syst: &mut SYST) {
+    syst.clear_current();
+    SCB::clear_pendst();
+    syst.enable_counter();
+}
+
 /// Whether a tick is due; takes it (clears the pending bit).
 pub fn take_tick() -> bool {
     if SCB::is_pendst_pending() {

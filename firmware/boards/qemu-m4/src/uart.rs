@@ -11,7 +11,7 @@
 //!
 //! On `mps2-an386` (the AN385 layout in QEMU's `hw/arm/mps2.c`): UART0 at 0x4000_4000 (RX interrupt 0,
 //! TX 1), UART1 at 0x4000_5000 (RX 2, TX 3), UART2 at 0x4000_6000 (RX 4, TX 5); PCLK = SYSCLK = 25 MHz.
-//! QEMU's `-serial` options are taken in order: the first is UART0, the second UART1.
+//! QEMU's `-serial` options are taken in order: the first is UART0, the second UART1, the third UART2.
 
 use board_support::serial::Serial;
 use cortex_m::interrupt::InterruptNumber;
@@ -40,6 +40,8 @@ pub enum Port {
     Uart0,
     /// UART1, 0x4000_5000: the cell bus.
     Uart1,
+    /// UART2, 0x4000_6000: the motor bus's second receive lane.
+    Uart2,
 }
 
 impl Port {
@@ -47,6 +49,7 @@ impl Port {
         match self {
             Port::Uart0 => 0x4000_4000,
             Port::Uart1 => 0x4000_5000,
+            Port::Uart2 => 0x4000_6000,
         }
     }
 }
@@ -55,13 +58,14 @@ impl Port {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct RxIrq(Port);
 
-// SAFETY: the numbers are the RX interrupt lines QEMU's mps2 model wires these UARTs to (0 and 2),
+// SAFETY: the numbers are the RX interrupt lines QEMU's mps2 model wires these UARTs to (0, 2, 4),
 // each a valid external interrupt of the 32 the AN386 NVIC has.
 unsafe impl InterruptNumber for RxIrq {
     fn number(self) -> u16 {
         match self.0 {
             Port::Uart0 => 0,
             Port::Uart1 => 2,
+            Port::Uart2 => 4,
         }
     }
 }

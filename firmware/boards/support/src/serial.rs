@@ -115,3 +115,43 @@ impl<S: Serial, const TX: usize> CanPort for SlcanPort<S, TX> {
         None
     }
 }
+
+/// One CAN bus carried by two SLCAN links side by side (two UARTs to the same adapter): frames go out
+/// on the first lane and come in on either. The QEMU image's motor bus uses it because QEMU moves at
+/// most one received byte per UART per main-loop iteration: two lanes carry the two motors' feedback
+/// in parallel, halving the time a tick waits for it (`firmware/boards/README.md`, "Throughput").
+pub struct TwoLanes<A, B> {
+    /// The lane frames are sent on (and received on).
+    pub first: A,
+    /// The second receive lane.
+    pub second: B,
+    /// Which lane the next receive looks at first, so that neither lane starves the other.
+    second_next: bool,
+}
+
+impl<A: CanPort, B: CanPort> TwoLanes<A, B> {
+    /// The bus over `first` (sending and receiving) and `second` (receiving).
+    pub fn new(first: A, second: B) -> Self {
+        TwoLanes {
+            first,
+            second,
+            second_next: false,
+        }
+    }
+}
+
+impl<A: CanPort, B: CanPort> CanPort for TwoLanes<A, B> {
+    fn try_send(&mut self, frame: &CanFrame) -> Result<(), TxFull> {
+        self.first.try_send(frame)
+    }
+
+    fn try_recv(&mut self) -> Option<CanFrame> {
+        let second_first = self.second_next;
+        self.second_next = !self.second_next;
+        if second_first {
+            self.second.try_recv().or_else(|| self.first.try_recv())
+        } else {
+            self.first.try_recv().or_else(|| self.second.try_recv())
+        }
+    }
+}

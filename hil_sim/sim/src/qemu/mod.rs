@@ -5,7 +5,8 @@
 //! ```text
 //!  qemu-system-arm (the image)          this bridge                            the rest
 //!  UART0 ── SLCAN ── tcp ──▶ motor side: GM6020 commands ──▶ SpirobRig (physics) ─┐
-//!                            ◀── feedback 0x205/0x206 every command ◀──────────────┘
+//!        ◀─────────────────── feedback 0x205 every command ◀───────────────────────┤
+//!  UART2 ◀── SLCAN ── tcp ─── feedback 0x206 every command ◀───────────────────────┘
 //!  UART1 ── SLCAN ── tcp ──▶ cell side: frames ⇄ virtual bus (socketcand) ⇄ host (`cell`)
 //!                                        sim_control for the board ──▶ SpirobRig
 //!  semihosting stdout ─────▶ console: `tick-cost:` lines (instructions per control tick)
@@ -13,18 +14,30 @@
 //!
 //! Time: the bridge is the clock. The physics is stepped by the image: every motor command frame it
 //! sends (one per tick, as the controller always sends one) advances the rig by 1 ms and is answered
-//! with both motors' feedback, and the image runs its next tick only once that answer is in
-//! (lockstep, `firmware/boards/qemu-m4/src/bin/spirob.rs`). The bridge answers command *n* no earlier
-//! than *n* ms of wall-clock time after the first, so the board runs at 1 kHz of real time, as the host
-//! expects of a board, whenever QEMU keeps up; simulated time is the image's tick count either way,
-//! and the feedback the controller reads at a tick is the rig's state after the previous tick's
-//! command — the software board's order. QEMU runs with `-icount shift=0,sleep=off`: one instruction
-//! is exactly 1 ns of virtual time and a WFI skips to the next event, so the image's instruction
-//! counts are exact and its idle time costs no wall-clock time.
+//! with both motors' feedback, and the image starts the SysTick period of its next tick only once that
+//! answer is in (lockstep, `firmware/boards/qemu-m4/src/bin/spirob.rs`). The bridge answers command
+//! *n* no earlier than *n* ms of wall-clock time after the first ([`QemuConfig::real_time`]), so the
+//! board runs at 1 kHz of real time, as the host expects of a board, whenever QEMU keeps up;
+//! simulated time is the image's tick count either way, and the feedback the controller reads at a
+//! tick is the rig's state after the previous tick's command — the software board's order. QEMU runs
+//! with `-icount shift=0,sleep=off`: one instruction is exactly 1 ns of virtual time and a WFI skips
+//! to the next timer, so the image's instruction counts are exact and its idle time costs no
+//! wall-clock time. (While the image waits for an answer no timer runs, and QEMU says once "icount
+//! sleep disabled and no active timers": expected.)
 //!
-//! Throughput: QEMU's CMSDK UART has a one-byte receive buffer and takes the next byte from the socket
-//! once per main-loop iteration, so a loaded host may deliver fewer than the ~44 000 bytes per second
-//! of two feedback frames per millisecond; the image then runs slower than real time
+//! Throughput: QEMU's CMSDK UART has a one-byte receive buffer, and a socket chardev hands it the next
+//! byte only after the guest took the last one and QEMU's main loop came round again: a round trip
+//! between the vCPU and the main loop per byte. Three measures (QEMU 7.2; `cargo run -p cell-sim
+//! --example qemu_rate` measures the rate):
+//! - every UART's chardev is a `mux=on` socket: QEMU's multiplexer keeps a 32-byte buffer per UART and
+//!   hands the guest the next byte as soon as it reads the last (`mux_chr_accept_input`), so the main
+//!   loop only refills the buffer, one byte per iteration, without waiting for the guest;
+//! - the two motors' feedback frames (22 SLCAN bytes each, 44 000 bytes/s at 1 kHz) come in on two
+//!   UARTs (UART0 and UART2), which the main loop serves in the same iteration;
+//! - the image stops SysTick while it waits for an answer (a running timer under `sleep=off` makes the
+//!   idle core skip from deadline to deadline, starving the main loop of the lock it needs).
+//!
+//! Where a loaded host still delivers the bytes too slowly, the image runs slower than real time
 //! ([`QemuSpirob::tick_rate`]) and the host may see it as a silent board.
 //! A real GM6020 keeps its own clock; here a stalled image also stalls its motors.
 //!
@@ -118,6 +131,10 @@ pub struct QemuConfig {
     pub node: NodeId,
     /// Print the image's console lines on stderr.
     pub echo_console: bool,
+    /// Answer motor command *n* no earlier than *n* ms after the first (the board runs at 1 kHz of
+    /// real time, as the host expects); `false` answers at once, so the image runs as fast as QEMU
+    /// can carry the bytes (the throughput measurement, `--example qemu_rate`).
+    pub real_time: bool,
 }
 
 impl QemuConfig {
@@ -131,11 +148,13 @@ impl QemuConfig {
             station: StationParams::default(),
             node: config::node(config::SPIROB_NODE),
             echo_console: false,
+            real_time: true,
         }
     }
 
-    /// The QEMU command line for UARTs on these local ports.
-    pub fn command(&self, motor_port: u16, cell_port: u16) -> Process {
+    /// The QEMU command line for UARTs on these local ports: UART0 the motor bus, UART1 the cell bus,
+    /// UART2 the motor bus's second receive lane.
+    pub fn command(&self, motor_port: u16, cell_port: u16, motor_lane2_port: u16) -> Process {
         let mut p = Process::new(&self.qemu);
         p.args(["-machine", "mps2-an386", "-cpu", "cortex-m4"])
             .args(["-display", "none", "-monitor", "none"])
@@ -144,13 +163,23 @@ impl QemuConfig {
             p.arg("-icount").arg(format!("shift={shift},sleep=off"));
         }
         // nodelay: QEMU writes the UART's bytes one at a time; with Nagle on its socket a line would
-        // wait for the peer's delayed ACK (tens of ms) after its first byte.
-        p.arg("-serial")
-            .arg(format!("tcp:127.0.0.1:{motor_port},nodelay=on"))
-            .arg("-serial")
-            .arg(format!("tcp:127.0.0.1:{cell_port},nodelay=on"))
-            .arg("-kernel")
-            .arg(&self.elf);
+        // wait for the peer's delayed ACK (tens of ms) after its first byte. mux=on: the receive
+        // buffer in front of the UART (module docs, "Throughput"); with one front end and no monitor
+        // the multiplexer passes every byte (SLCAN never sends its escape character, Ctrl-A).
+        // `-serial` options are taken in order: UART0, UART1, UART2.
+        for (id, port) in [
+            ("uart0", motor_port),
+            ("uart1", cell_port),
+            ("uart2", motor_lane2_port),
+        ] {
+            p.arg("-chardev").arg(format!(
+                "socket,id={id},host=127.0.0.1,port={port},nodelay=on,mux=on"
+            ));
+        }
+        for id in ["uart0", "uart1", "uart2"] {
+            p.arg("-serial").arg(format!("chardev:{id}"));
+        }
+        p.arg("-kernel").arg(&self.elf);
         p
     }
 }
@@ -188,6 +217,13 @@ impl Shared {
     fn count(&self, f: impl FnOnce(&mut BridgeStats)) {
         f(&mut self.stats.lock().unwrap_or_else(|p| p.into_inner()));
     }
+}
+
+/// The start of a tick-rate measurement ([`QemuSpirob::mark`]).
+#[derive(Debug, Clone, Copy)]
+pub struct RateMark {
+    at: Instant,
+    motor_commands: u64,
 }
 
 /// A running QEMU board. Dropping it stops QEMU and the bridge.
@@ -246,7 +282,12 @@ impl QemuSpirob {
         let rig = SpirobRig::new(config.station, spirob.left, spirob.right)?;
         let motor_l = TcpListener::bind("127.0.0.1:0")?;
         let cell_l = TcpListener::bind("127.0.0.1:0")?;
-        let mut cmd = config.command(motor_l.local_addr()?.port(), cell_l.local_addr()?.port());
+        let lane2_l = TcpListener::bind("127.0.0.1:0")?;
+        let mut cmd = config.command(
+            motor_l.local_addr()?.port(),
+            cell_l.local_addr()?.port(),
+            lane2_l.local_addr()?.port(),
+        );
         let mut child = cmd
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
@@ -257,9 +298,11 @@ impl QemuSpirob {
                 source,
             })?;
         let deadline = Instant::now() + CONNECT_TIMEOUT;
-        let connected = accept_within(&motor_l, 0, &mut child, deadline)
-            .and_then(|m| Ok((m, accept_within(&cell_l, 1, &mut child, deadline)?)));
-        let (motor, cell) = match connected {
+        let connected = accept_within(&motor_l, 0, &mut child, deadline).and_then(|m| {
+            let c = accept_within(&cell_l, 1, &mut child, deadline)?;
+            Ok((m, c, accept_within(&lane2_l, 2, &mut child, deadline)?))
+        });
+        let (motor, cell, lane2) = match connected {
             Ok(c) => c,
             Err(e) => {
                 let _ = child.kill();
@@ -282,13 +325,21 @@ impl QemuSpirob {
                 .spawn(f)
                 .map_err(QemuError::Io)
         };
+        let real_time = config.real_time;
         let motor = SlcanSocket::new(motor)?;
         let cell = SlcanSocket::new(cell)?;
+        let lane2 = SlcanSocket::new(lane2)?;
+        let lane2_rx = lane2.try_clone()?;
         let (to_bus, from_image) = mpsc::channel::<CanFrame>();
         let s = shared.clone();
         threads.push(spawn(
             "qemu-motor",
-            Box::new(move || motor_side(motor, &s)),
+            Box::new(move || motor_side(motor, lane2, real_time, &s)),
+        )?);
+        let s = shared.clone();
+        threads.push(spawn(
+            "qemu-motor-lane2",
+            Box::new(move || lane2_side(lane2_rx, &s)),
         )?);
         let s = shared.clone();
         let cell_rx = cell.try_clone()?;
@@ -359,10 +410,21 @@ impl QemuSpirob {
         *self.shared.stats.lock().unwrap_or_else(|p| p.into_inner())
     }
 
+    /// Now, as the start of a [`QemuSpirob::tick_rate`] measurement.
+    pub fn mark(&self) -> RateMark {
+        RateMark {
+            at: Instant::now(),
+            motor_commands: self.stats().motor_commands,
+        }
+    }
+
     /// Image ticks (motor commands) per second of wall-clock time since `since`: about 1000 when QEMU
     /// keeps up with real time.
-    pub fn tick_rate(&self, since: Instant) -> f64 {
-        self.stats().motor_commands as f64 / since.elapsed().as_secs_f64().max(1e-9)
+    pub fn tick_rate(&self, since: RateMark) -> f64 {
+        self.stats()
+            .motor_commands
+            .saturating_sub(since.motor_commands) as f64
+            / since.at.elapsed().as_secs_f64().max(1e-9)
     }
 
     /// Simulated time of the station (the image's ticks that commanded the motors), s.
@@ -392,8 +454,9 @@ impl Drop for QemuSpirob {
     }
 }
 
-/// The motor bus: each command frame steps the rig 1 ms and is answered with the feedback frames.
-fn motor_side(mut uart: SlcanSocket, shared: &Shared) {
+/// The motor bus: each command frame steps the rig 1 ms and is answered with the feedback frames, the
+/// first motor's on UART0 and the second's on UART2 (frame *k* of the answer on lane *k* mod 2).
+fn motor_side(mut uart: SlcanSocket, lane2: SlcanSocket, real_time: bool, shared: &Shared) {
     let mut first: Option<Instant> = None;
     let mut commands: u32 = 0;
     let result = uart.run(&shared.stop, |frame, uart| {
@@ -406,7 +469,7 @@ fn motor_side(mut uart: SlcanSocket, shared: &Shared) {
         let due = t0 + Duration::from_millis(u64::from(commands));
         commands = commands.wrapping_add(1);
         let now = Instant::now();
-        if due > now {
+        if real_time && due > now {
             std::thread::sleep(due - now);
         }
         let feedback = {
@@ -415,7 +478,13 @@ fn motor_side(mut uart: SlcanSocket, shared: &Shared) {
             rig.step_1ms().map_err(|e| e.to_string())?;
             rig.feedback_frames()
         };
-        uart.send(&feedback).map_err(|e| e.to_string())?;
+        // Frame k of the answer goes on lane k mod 2: the second lane's first, so that both are on
+        // their way before the image looks.
+        let on_lane = |lane: usize| -> Vec<CanFrame> {
+            feedback.iter().skip(lane).step_by(2).copied().collect()
+        };
+        lane2.send(&on_lane(1)).map_err(|e| e.to_string())?;
+        uart.send(&on_lane(0)).map_err(|e| e.to_string())?;
         shared.count(|s| {
             s.motor_commands += 1;
             s.feedback_frames += feedback.len() as u64;
@@ -423,6 +492,18 @@ fn motor_side(mut uart: SlcanSocket, shared: &Shared) {
         Ok(())
     });
     finish("motor bus (UART0)", result, &uart, shared);
+}
+
+/// The motor bus's second lane (UART2): the image only sets the adapter up on it (answered by
+/// [`SlcanSocket::run`]); a frame it sent there would reach no motor, and is counted as a bad line.
+fn lane2_side(mut uart: SlcanSocket, shared: &Shared) {
+    let mut stray = 0u64;
+    let result = uart.run(&shared.stop, |_, _| {
+        stray += 1;
+        Ok(())
+    });
+    shared.count(|s| s.bad_lines += stray);
+    finish("motor bus lane 2 (UART2)", result, &uart, shared);
 }
 
 fn finish(what: &str, result: Result<(), String>, uart: &SlcanSocket, shared: &Shared) {
