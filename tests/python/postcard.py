@@ -197,7 +197,7 @@ def frames(payload: bytes, tid: int):
 
 SPIROB_COMMANDS = ["Calibrate", "Pack", "Reach", "Wrap", "Grasp", "AutoGrasp", "Hold", "Release",
                    "RetractOnContact", "SetThresholds", "SetSpeeds", "Stop"]
-REJECTIONS = ["WrongState", "Faulted", "InvalidArgument", "NotCalibrated"]
+REJECTIONS = ["WrongState", "Faulted", "InvalidArgument", "NotCalibrated", "NoMotorFeedback"]
 
 
 def decode_command_ack(payload: bytes) -> dict:

@@ -305,7 +305,7 @@ impl GripperBoard {
                     .feedback_age_us(now_us)
                     .is_some_and(|a| a <= self.settings.feedback_timeout_us);
                 if !fresh {
-                    return Err(Rejection::Faulted);
+                    return Err(Rejection::NoMotorFeedback);
                 }
                 self.over_current_ticks = 0;
                 self.enter(Phase::Idle);
@@ -333,7 +333,7 @@ impl GripperBoard {
                 Ok(())
             }
             _ if faulted => Err(Rejection::Faulted),
-            _ if self.motor.feedback_age_us(u64::MAX).is_none() => Err(Rejection::Faulted),
+            _ if self.motor.feedback_age_us(u64::MAX).is_none() => Err(Rejection::NoMotorFeedback),
             GripperCommand::Open => {
                 self.detector.start_calibration();
                 self.enter(Phase::Opening { stalled: 0 });
@@ -625,7 +625,7 @@ mod tests {
         let mut b = board();
         assert_eq!(
             command(&mut b, GripperCommand::Open, 0),
-            Err(Rejection::Faulted),
+            Err(Rejection::NoMotorFeedback),
             "no motor feedback yet"
         );
         feedback(&mut b, 0);

@@ -301,7 +301,7 @@ impl SpirobController {
         match self.state {
             SpirobState::Fault => {
                 if !self.motors_fresh(now_us) {
-                    return Err(Rejection::Faulted);
+                    return Err(Rejection::NoMotorFeedback);
                 }
                 self.over_current_ticks = [0; 2];
                 self.enter(SpirobState::Idle);
@@ -324,11 +324,13 @@ impl SpirobController {
         let faulted = matches!(st, S::Fault | S::EmergencyStop);
         let result = match cmd {
             _ if faulted && !matches!(cmd, SpirobCommand::Stop) => Err(Rejection::Faulted),
-            _ if self.left.feedback_age_us(u64::MAX).is_none()
+            _ if [&self.left, &self.right]
+                .iter()
+                .any(|m| m.feedback_age_us(u64::MAX).is_none())
                 && !matches!(cmd, SpirobCommand::Stop) =>
             {
                 // Never heard from a motor: nothing can move.
-                Err(Rejection::Faulted)
+                Err(Rejection::NoMotorFeedback)
             }
             SpirobCommand::Stop => {
                 if !faulted {

@@ -3,7 +3,9 @@
 use super::*;
 use crate::io::FrameQueue;
 use cell_protocol::id::Destination;
-use cell_protocol::msg::{CommandAck, EmergencyStop, EstopReason, FaultReport, TimeSync};
+use cell_protocol::msg::{
+    ClearFault, CommandAck, EmergencyStop, EstopReason, FaultReport, TimeSync,
+};
 use cell_protocol::node::{Receiver, Sender};
 use cell_protocol::transfer::Mtu;
 use proptest::prelude::*;
@@ -74,6 +76,16 @@ impl Rig {
         self.acks[n..]
             .last()
             .expect("every command is acknowledged")
+            .result
+    }
+
+    fn clear_fault(&mut self) -> Result<(), Rejection> {
+        let n = self.acks.len();
+        self.send(Message::ClearFault(ClearFault { reserved: 0 }));
+        self.drain();
+        self.acks[n..]
+            .last()
+            .expect("a clear is acknowledged")
             .result
     }
 
@@ -260,8 +272,29 @@ fn motor_feedback_lost_is_a_fault() {
     r.feedback = false;
     r.run(100);
     assert_safe(&r, SpirobState::Fault, FaultCode::MotorFeedbackLost);
-    // It stays faulted while the motors are silent.
+    // It stays faulted while the motors are silent, and says why a clear is refused.
     assert_eq!(r.command(SpirobCommand::Pack), Err(Rejection::Faulted));
+    assert_eq!(r.clear_fault(), Err(Rejection::NoMotorFeedback));
+    r.feedback = true;
+    r.run(2);
+    assert_eq!(r.clear_fault(), Ok(()));
+    assert_eq!(r.c.state(), SpirobState::Idle);
+}
+
+#[test]
+fn commands_before_the_motors_report_are_refused_as_such() {
+    let mut r = Rig::new();
+    r.feedback = false;
+    r.run(5);
+    assert_eq!(
+        r.command(SpirobCommand::Pack),
+        Err(Rejection::NoMotorFeedback)
+    );
+    // Stop is always taken.
+    assert_eq!(r.command(SpirobCommand::Stop), Ok(()));
+    r.feedback = true;
+    r.run(2);
+    assert_eq!(r.command(SpirobCommand::Pack), Ok(()));
 }
 
 #[test]

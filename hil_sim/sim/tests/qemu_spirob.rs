@@ -257,9 +257,10 @@ fn qemu_board_grasps_as_the_software_board_does() {
 #[test]
 #[ignore = "needs qemu-system-arm and target/images/qemu-m4/spirob.elf: run by tools/test-all"]
 fn qemu_board_tick_cost_while_calibrating() {
+    use cell::link::KEEPALIVE_PERIOD;
     use cell_protocol::id::Destination;
     use cell_protocol::msg::{
-        BoardKind, BoardState, FirmwareVersion, Heartbeat, Message, SpirobCommand,
+        BoardKind, BoardState, FirmwareVersion, Heartbeat, Message, SpirobCommand, TimeSync,
     };
     use cell_protocol::node::Sender;
     use cell_protocol::transfer::Mtu;
@@ -308,7 +309,7 @@ fn qemu_board_tick_cost_while_calibrating() {
     let mark = qemu.mark();
     send(&mut host, &heartbeat(0), Destination::Broadcast);
     // As the host's station driver does: Pack, then Calibrate (again each second until the board
-    // reports Active); then at least 1000 ticks (or 60 s), the host heartbeat at 10 Hz meanwhile.
+    // reports Active); then at least 1000 ticks (or 60 s), the host's keep-alive meanwhile.
     let board = Destination::Node(NodeId::new(10).unwrap());
     send(
         &mut host,
@@ -320,14 +321,26 @@ fn qemu_board_tick_cost_while_calibrating() {
     while first.is_none_or(|f| qemu.stats().motor_commands < f + 1000)
         && started.elapsed() < Duration::from_secs(60)
     {
-        std::thread::sleep(Duration::from_millis(100));
+        // The host's cadence (`cell::link`): time sync every 10 ms (the board's host timeout is
+        // 50 ms), heartbeat every 100 ms.
+        std::thread::sleep(KEEPALIVE_PERIOD);
         polls += 1;
+        let host_us = started.elapsed().as_micros() as u32;
         send(
             &mut host,
-            &heartbeat(started.elapsed().as_millis() as u32),
+            &Message::TimeSync(TimeSync {
+                host_time_us: host_us,
+            }),
             Destination::Broadcast,
         );
-        if first.is_none() && polls % 10 == 3 {
+        if polls.is_multiple_of(10) {
+            send(
+                &mut host,
+                &heartbeat(host_us / 1000),
+                Destination::Broadcast,
+            );
+        }
+        if first.is_none() && polls % 100 == 30 {
             send(
                 &mut host,
                 &Message::SpirobCommand(SpirobCommand::Calibrate),

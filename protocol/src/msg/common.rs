@@ -232,6 +232,8 @@ pub enum Rejection {
     InvalidArgument,
     /// Needs a calibration first.
     NotCalibrated,
+    /// A motor this board drives has not reported yet, or has gone silent: nothing can move.
+    NoMotorFeedback,
 }
 
 /// The answer to every command message.
