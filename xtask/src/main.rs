@@ -406,7 +406,7 @@ fn tick_cost(route: &str) -> Result<()> {
     let text = String::from_utf8_lossy(&out.stdout);
     let lines: Vec<&str> = text
         .lines()
-        .filter(|l| l.starts_with("control tick"))
+        .filter(|l| l.starts_with("control tick") || l.starts_with("control step"))
         .collect();
     if !out.status.success() || lines.is_empty() {
         return Err(format!(

@@ -13,6 +13,7 @@
 //!
 //! `CELL_QEMU_SPIROB_ELF` overrides the image path.
 
+use board_support::cost::TickCost;
 use cell::link::Link;
 use cell::station::spirob::{grasp, GraspOptions, GraspOutcome};
 use cell_protocol::id::NodeId;
@@ -70,6 +71,29 @@ fn missing_tools(elf: &std::path::Path) -> Option<String> {
         ));
     }
     None
+}
+
+/// Prints the control step alone (the firmware crate's tick, as it runs on the RoboMaster board,
+/// where bxCAN mailboxes replace the SLCAN encoding the QEMU image adds) against the same budget.
+fn print_step(step: &TickCost) {
+    let budget_cycles = BUDGET * CYCLES_PER_TICK;
+    let worst_cycles = f64::from(step.max_insn) * CPI_BOUND;
+    println!(
+        "control step alone (the firmware tick, without the SLCAN encoding), {} ticks: mean {} insn, max {} insn = {:.1} % of \
+         {CYCLES_PER_TICK:.0} cycles at 1 cycle/insn; max x CPI {CPI_BOUND} = {worst_cycles:.0} cycles = {:.1} % (budget {:.0} %; ratio to budget {:.2})",
+        step.ticks,
+        step.mean_insn(),
+        step.max_insn,
+        100.0 * f64::from(step.max_insn) / CYCLES_PER_TICK,
+        100.0 * worst_cycles / CYCLES_PER_TICK,
+        100.0 * BUDGET,
+        worst_cycles / budget_cycles
+    );
+    // What the RoboMaster board runs fits the budget even at the pessimistic CPI.
+    assert!(
+        worst_cycles <= budget_cycles,
+        "control step over budget at CPI {CPI_BOUND}: {worst_cycles:.0} cycles > {budget_cycles:.0}"
+    );
 }
 
 fn vbus() -> VirtualBus {
@@ -191,6 +215,7 @@ fn qemu_board_grasps_as_the_software_board_does() {
     let rate = qemu.tick_rate(started);
     let stats = qemu.stats();
     let cost = qemu.tick_cost();
+    let step = qemu.step_cost();
     let sim_s = qemu.sim_time_s();
     qemu.stop();
     eprintln!(
@@ -242,6 +267,7 @@ fn qemu_board_grasps_as_the_software_board_does() {
         100.0 * BUDGET,
         worst_cycles / budget_cycles
     );
+    print_step(&step.expect("the image printed no step-cost line"));
     assert!(cost.ticks > 1000);
     assert!(
         f64::from(cost.max_insn) <= budget_cycles,
@@ -365,6 +391,9 @@ fn qemu_board_tick_cost_while_calibrating() {
     let cost = qemu
         .tick_cost()
         .expect("the image printed no tick-cost line");
+    let step = qemu
+        .step_cost()
+        .expect("the image printed no step-cost line");
     let tail = qemu.console_tail(4);
     drop(qemu);
     let budget_cycles = BUDGET * CYCLES_PER_TICK;
@@ -380,6 +409,7 @@ fn qemu_board_tick_cost_while_calibrating() {
         100.0 * worst_cycles / CYCLES_PER_TICK,
         100.0 * BUDGET,
     );
+    print_step(&step);
     eprintln!("console: {}", tail.join(" | "));
     assert!(cost.ticks >= 750, "too few ticks measured: {cost:?}");
     assert!(

@@ -7,8 +7,12 @@
 
 use core::fmt::{self, Write};
 
-/// The prefix of a cost line.
+/// The prefix of a cost line: the whole tick (the control step and the encoding of what it sends on
+/// the image's links, SLCAN under QEMU).
 pub const PREFIX: &str = "tick-cost:";
+/// The prefix of a control-step line: the firmware crate's tick alone (what runs unchanged on every
+/// board, whatever its CAN controllers).
+pub const STEP_PREFIX: &str = "step-cost:";
 
 /// Running statistics of the instructions per control tick.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -45,9 +49,14 @@ impl TickCost {
 
     /// Writes the cost line (without newline).
     pub fn write_line(&self, w: &mut impl Write) -> fmt::Result {
+        self.write_line_as(PREFIX, w)
+    }
+
+    /// Writes the cost line with `prefix` ([`PREFIX`] or [`STEP_PREFIX`]).
+    pub fn write_line_as(&self, prefix: &str, w: &mut impl Write) -> fmt::Result {
         write!(
             w,
-            "{PREFIX} ticks={} mean_insn={} max_insn={} min_insn={}",
+            "{prefix} ticks={} mean_insn={} max_insn={} min_insn={}",
             self.ticks,
             self.mean_insn(),
             self.max_insn,
@@ -57,7 +66,12 @@ impl TickCost {
 
     /// Reads a cost line back (`None` when the line is not one).
     pub fn parse_line(line: &str) -> Option<TickCost> {
-        let rest = line.trim().strip_prefix(PREFIX)?;
+        Self::parse_line_as(PREFIX, line)
+    }
+
+    /// Reads a line written with `prefix` back.
+    pub fn parse_line_as(prefix: &str, line: &str) -> Option<TickCost> {
+        let rest = line.trim().strip_prefix(prefix)?;
         let mut c = TickCost::default();
         let mut mean = None;
         for field in rest.split_whitespace() {

@@ -1,7 +1,7 @@
 //! The image's console (semihosting output on QEMU's stdout): kept for error messages, and its
-//! `tick-cost:` lines read back ([`board_support::cost`]).
+//! `tick-cost:` and `step-cost:` lines read back ([`board_support::cost`]).
 
-use board_support::cost::TickCost;
+use board_support::cost::{TickCost, STEP_PREFIX};
 use std::io::{BufRead, BufReader, Read};
 use std::sync::Mutex;
 
@@ -11,6 +11,7 @@ const KEEP: usize = 200;
 pub(super) struct Console {
     lines: std::collections::VecDeque<String>,
     pub(super) cost: Option<TickCost>,
+    pub(super) step_cost: Option<TickCost>,
     echo: bool,
 }
 
@@ -19,6 +20,7 @@ impl Console {
         Console {
             lines: Default::default(),
             cost: None,
+            step_cost: None,
             echo,
         }
     }
@@ -26,6 +28,9 @@ impl Console {
     fn push(&mut self, line: String) {
         if let Some(c) = TickCost::parse_line(&line) {
             self.cost = Some(c);
+        }
+        if let Some(c) = TickCost::parse_line_as(STEP_PREFIX, &line) {
+            self.step_cost = Some(c);
         }
         if self.echo {
             eprintln!("[qemu] {line}");

@@ -396,6 +396,16 @@ impl QemuSpirob {
             .cost
     }
 
+    /// The image's latest report of its control step alone (the firmware crate's tick, without the
+    /// SLCAN encoding that stands in for the CAN controllers).
+    pub fn step_cost(&self) -> Option<TickCost> {
+        self.shared
+            .console
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .step_cost
+    }
+
     /// The last `n` console lines of the image.
     pub fn console_tail(&self, n: usize) -> Vec<String> {
         self.shared

@@ -15,7 +15,9 @@
 //! SysTick's pending bit is the 1 kHz tick. The core sleeps in WFI with PRIMASK set (no handler ever
 //! runs): a received byte or the tick wakes it, and the loop polls. Each tick's cost (the control step
 //! and the SLCAN encoding of what it sends) is measured in SysTick counts, converted to instructions
-//! with the boot-time calibration, and printed every 250 ticks over semihosting as a `tick-cost:` line.
+//! with the boot-time calibration, and printed every 250 ticks over semihosting as a `tick-cost:` line;
+//! the control step alone (the firmware crate's tick, which runs unchanged on the RoboMaster board,
+//! where bxCAN mailboxes replace the SLCAN encoding) as a `step-cost:` line.
 #![no_std]
 #![no_main]
 
@@ -23,7 +25,7 @@ use board_qemu_m4::clock;
 use board_qemu_m4::uart::{CmsdkUart, Port};
 use board_support::board::Board;
 use board_support::config;
-use board_support::cost::{counts_to_insn, TickCost};
+use board_support::cost::{counts_to_insn, TickCost, STEP_PREFIX};
 use board_support::serial::{SlcanPort, TwoLanes};
 use cell_firmware::spirob::SpirobController;
 use cortex_m_rt::entry;
@@ -69,6 +71,7 @@ fn main() -> ! {
         TwoLanes::new(SlcanPort::new(motor_uart), SlcanPort::new(motor_lane2_uart));
     let mut cell: SlcanPort<CmsdkUart, 2048> = SlcanPort::new(cell_uart);
     let mut cost = TickCost::default();
+    let mut step_cost = TickCost::default();
     let mut now_us: u64 = 0;
     // Lockstep with the simulated motors: the frames_in count at which the answer to the last
     // command is complete, and the SysTick periods waited for it.
@@ -96,15 +99,20 @@ fn main() -> ! {
             let out_before = motor.first.stats().frames_out;
             let start = clock::now_counts();
             board.tick(now_us);
+            let stepped = clock::now_counts();
             board.flush(&mut motor, &mut cell);
-            let counts = clock::elapsed_counts(start, clock::now_counts());
-            cost.record(counts_to_insn(counts, calib_insn, calib_counts));
+            let end = clock::now_counts();
+            let insn = |from, to| {
+                counts_to_insn(clock::elapsed_counts(from, to), calib_insn, calib_counts)
+            };
+            step_cost.record(insn(start, stepped));
+            cost.record(insn(start, end));
             let commands = motor.first.stats().frames_out.wrapping_sub(out_before);
             feedback_due =
                 motor_frames_in(&motor).wrapping_add(FEEDBACK_PER_COMMAND.wrapping_mul(commands));
             now_us += 1000;
             if board.ticks() % REPORT_TICKS == 0 {
-                report(&cost, held);
+                report(&cost, &step_cost, held);
             }
             if commands > 0 {
                 // Wait for the answer with SysTick stopped: under `-icount sleep=off` a running
@@ -138,9 +146,13 @@ fn motor_frames_in(motor: &MotorBus) -> u32 {
         .wrapping_add(motor.second.stats().frames_in)
 }
 
-fn report(cost: &TickCost, held: u32) {
+fn report(cost: &TickCost, step_cost: &TickCost, held: u32) {
     let mut line = heapless::String::<96>::new();
     if cost.write_line(&mut line).is_ok() {
+        hprintln!("{}", line.as_str());
+    }
+    line.clear();
+    if step_cost.write_line_as(STEP_PREFIX, &mut line).is_ok() {
         hprintln!("{}", line.as_str());
     }
     hprintln!("spirob: {} periods held for motor feedback", held);
