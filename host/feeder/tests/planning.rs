@@ -103,7 +103,7 @@ fn failed_motions_are_invalidated_and_replanned() {
         .unwrap();
     assert_eq!(failures, 1);
     assert!(calls > plan.nodes.len() - 1);
-    assert!(g.invalid.contains(&bad));
+    assert!(g.is_invalid(bad.0, bad.1));
     assert!(plan
         .nodes
         .windows(2)

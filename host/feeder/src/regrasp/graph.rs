@@ -16,6 +16,8 @@
 //! edges are stored with the angle between the two closing axes and their cross axis, which the
 //! robustness rule needs.
 
+use super::feasibility::Feasibility;
+use super::search::SearchOptions;
 use crate::arm::cell::{retreat, CellLayout, StationKind};
 use crate::arm::Joints;
 use crate::grasp::{grippers_collide, sample_grasps, Grasp, GraspError, GraspParams, Gripper};
@@ -249,8 +251,13 @@ pub struct RegraspGraph {
     /// approach) do not collide when both hold the part. It does not depend on where the part is, so
     /// it is computed once per graph.
     pub handover_clear: Vec<bool>,
-    /// Edges found invalid by motion validation (lazy re-validation), as node keys.
-    pub invalid: HashSet<(NodeKey, NodeKey)>,
+    /// Edges found invalid by motion validation (lazy re-validation), as node keys. Private so that
+    /// every change goes through [`RegraspGraph::invalidate_edges`], which keeps the feasibility
+    /// summaries up to date.
+    invalid: HashSet<(NodeKey, NodeKey)>,
+    /// Feasibility summaries ([`super::feasibility`]), one per search rule; the default rule's is
+    /// computed by [`RegraspGraph::build`].
+    feasibility: Vec<Feasibility>,
 }
 
 /// A node's identity that survives between queries: (arm, state, grasp), with `state = usize::MAX`
@@ -356,6 +363,7 @@ impl RegraspGraph {
             handovers: Vec::new(),
             handover_clear: Vec::new(),
             invalid: HashSet::new(),
+            feasibility: Vec::new(),
         };
         graph.handover_clear = graph.handover_clearance();
         graph.arm_grasp_nodes = vec![Vec::new(); graph.layout.arms.len() * n_grasps];
@@ -398,6 +406,7 @@ impl RegraspGraph {
                 }
             }
         }
+        graph.prepare_feasibility(&SearchOptions::default());
         Ok(graph)
     }
 
@@ -509,9 +518,79 @@ impl RegraspGraph {
         (n.arm, n.state, n.grasp)
     }
 
+    /// Id of the graph node with key `key` (None for a start key or a key of no node).
+    pub fn node_id(&self, key: NodeKey) -> Option<u32> {
+        let (arm, state, grasp) = key;
+        self.state_nodes.get(state)?.iter().copied().find(|&i| {
+            let n = &self.nodes[i as usize];
+            n.arm == arm && n.grasp == grasp
+        })
+    }
+
     /// Marks the edge between two nodes invalid (a motion along it failed).
     pub fn invalidate(&mut self, from: NodeKey, to: NodeKey) {
-        self.invalid.insert((from, to));
+        self.invalidate_edges([(from, to)]);
+    }
+
+    /// Marks edges invalid and updates the feasibility summaries once for all of them: a summary is
+    /// recomputed only when one of the new edges joins two nodes that both can still reach the tray
+    /// (otherwise no path to the tray used it). Edges out of a start key (`state == usize::MAX`)
+    /// are checked per query and change no summary.
+    pub fn invalidate_edges(&mut self, edges: impl IntoIterator<Item = (NodeKey, NodeKey)>) {
+        let mut new = Vec::new();
+        for e in edges {
+            if self.invalid.insert(e) {
+                new.push(e);
+            }
+        }
+        let ids: Vec<(u32, u32)> = new
+            .iter()
+            .filter_map(|&(a, b)| Some((self.node_id(a)?, self.node_id(b)?)))
+            .collect();
+        let mut summaries = std::mem::take(&mut self.feasibility);
+        for f in &mut summaries {
+            if ids.iter().any(|&(a, b)| f.affected_by(a, b)) {
+                f.refresh(self);
+            }
+        }
+        self.feasibility = summaries;
+    }
+
+    /// The edges marked invalid so far.
+    pub fn invalid_edges(&self) -> &HashSet<(NodeKey, NodeKey)> {
+        &self.invalid
+    }
+
+    /// True when the edge `from -> to` was marked invalid.
+    pub fn is_invalid(&self, from: NodeKey, to: NodeKey) -> bool {
+        !self.invalid.is_empty() && self.invalid.contains(&(from, to))
+    }
+
+    /// Computes the feasibility summary for the rule of `opts` (robustness rule on or off, surface
+    /// regrasps, tolerances; costs do not matter), so that [`RegraspGraph::plan`] proves "no plan"
+    /// without a search for those options too. The default options' summary is built with the
+    /// graph. Does nothing when the summary exists.
+    pub fn prepare_feasibility(&mut self, opts: &SearchOptions) {
+        if !self.feasibility.iter().any(|f| f.answers(opts)) {
+            let f = Feasibility::new(self, opts);
+            self.feasibility.push(f);
+        }
+    }
+
+    /// Recomputes every feasibility summary from the graph as it is now. Needed only after editing
+    /// the graph's public tables (nodes, states, handover edges) by hand; [`RegraspGraph::invalidate`]
+    /// keeps the summaries current by itself.
+    pub fn refresh_feasibility(&mut self) {
+        let mut summaries = std::mem::take(&mut self.feasibility);
+        for f in &mut summaries {
+            *f = Feasibility::new(self, &f.options());
+        }
+        self.feasibility = summaries;
+    }
+
+    /// The feasibility summary for the rule of `opts`, if one was prepared.
+    pub(crate) fn feasibility_for(&self, opts: &SearchOptions) -> Option<&Feasibility> {
+        self.feasibility.iter().find(|f| f.answers(opts))
     }
 
     /// Number of stored handover edges.

@@ -1,6 +1,8 @@
-//! Regrasp planning: the graph ([`graph`]) and its search with the robustness rule and lazy
-//! re-validation ([`search`]).
+//! Regrasp planning: the graph ([`graph`]), its search with the robustness rule and lazy
+//! re-validation ([`search`]), and the per-graph summary that proves "no plan" without a search
+//! ([`feasibility`]).
 
+pub mod feasibility;
 pub mod graph;
 pub mod search;
 

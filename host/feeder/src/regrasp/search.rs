@@ -8,11 +8,18 @@
 //! Robustness rule (Sec. IV-B): every handover must use perpendicular closing axes (within
 //! `perpendicular_tol_rad`), and the plan must contain two perpendicular handovers whose cross axes
 //! (a_giver x a_receiver, the one translation such a handover leaves free) are at least
-//! `min_cross_angle_rad` apart. The search runs over labels (node, stage, first cross axis):
-//! stage 0 before any handover, 1 after one (remembering its cross axis), 2 once a second handover
-//! with a non-parallel cross axis followed. Putting the part down on a surface resets the stage to 0.
-//! With the rule on, only stage-2 labels reach the goal.
+//! `min_cross_angle_rad` apart. The search runs over labels (node, stage, cross axis):
+//! stage 0 before any handover, 1 after one (remembering the cross axis of the latest handover),
+//! 2 once a handover whose cross axis is non-parallel to the remembered one followed. Putting the
+//! part down on a surface resets the stage to 0. With the rule on, only stage-2 labels reach the
+//! goal.
+//!
+//! [`RegraspGraph::plan`] uses the graph's feasibility summary ([`super::feasibility`]) for the
+//! rule of its options: it returns "no plan" without a search when no first step can reach the
+//! tray, and drops labels that cannot influence the result. [`RegraspGraph::plan_exhaustive`] is
+//! the same search without the summary, the reference both are tested against.
 
+use super::feasibility::Feasibility;
 use super::graph::{NodeKey, RegraspGraph, StateKind};
 use crate::arm::cell::StationKind;
 use crate::arm::Joints;
@@ -151,6 +158,9 @@ struct Label {
     node: usize, // index into the node table (graph nodes, then start nodes)
     stage: u8,
     axis: Vector3<f64>,
+    /// Class of `axis` in the feasibility summary the search prunes with (stage 1), else
+    /// `u32::MAX`.
+    class: u32,
     cost: f64,
     parent: Option<usize>,
     step: StepKind,
@@ -199,7 +209,7 @@ impl Best {
 }
 
 /// Direction bin of a unit axis up to sign (10 deg cells in polar angle and azimuth).
-fn axis_bin(a: &Vector3<f64>) -> u16 {
+pub(crate) fn axis_bin(a: &Vector3<f64>) -> u16 {
     let a = if a.z < 0.0 || (a.z == 0.0 && (a.y < 0.0 || (a.y == 0.0 && a.x < 0.0))) {
         -a
     } else {
@@ -261,6 +271,13 @@ impl RegraspGraph {
     /// Shortest plan from the part resting at `pose_world_part` (on the isolation surface) to the tray:
     /// Weighted A* over labels (module doc) with the admissible, consistent heuristic
     /// h = regrasp_cost * max(handovers the arm is away from the tray, handovers the rule still needs).
+    ///
+    /// When the graph holds a feasibility summary for the rule of `opts` (the default rule's is built
+    /// with the graph, others by [`RegraspGraph::prepare_feasibility`]), a query none of whose first
+    /// steps can reach the tray returns [`SearchError::NoPath`] without a search, and the search
+    /// skips labels that can neither reach the tray nor share a best-cost slot with one that can
+    /// (see [`super::feasibility`]). The result is always the one of
+    /// [`RegraspGraph::plan_exhaustive`].
     pub fn plan(
         &self,
         pose_world_part: &Isometry3<f64>,
@@ -270,6 +287,56 @@ impl RegraspGraph {
         if starts.is_empty() {
             return Err(SearchError::NoStartGrasp);
         }
+        let summary = self.feasibility_for(opts);
+        if let Some(f) = summary {
+            if !f.start_may_reach(self, &starts) {
+                return Err(SearchError::NoPath {
+                    robust: opts.robust,
+                });
+            }
+        }
+        self.search(pose_world_part, &starts, opts, summary)
+    }
+
+    /// The search of [`RegraspGraph::plan`] without the feasibility summary (no early exit, no
+    /// pruning): the reference `plan` is tested against. It proves "no plan" by exhausting every
+    /// label.
+    pub fn plan_exhaustive(
+        &self,
+        pose_world_part: &Isometry3<f64>,
+        opts: &SearchOptions,
+    ) -> Result<Plan, SearchError> {
+        let starts = self.start_nodes(pose_world_part);
+        if starts.is_empty() {
+            return Err(SearchError::NoStartGrasp);
+        }
+        self.search(pose_world_part, &starts, opts, None)
+    }
+
+    /// What the summary says about a query under the rule of `opts`: `Some(false)` when no plan
+    /// exists (proved without a search), `Some(true)` when the summary's label graph reaches the
+    /// tray (the search then decides: keeping one stage-1 label per node and 10 deg axis bin, it can
+    /// still miss such a path), `None` when there is no start grasp or no summary for this rule.
+    pub fn plan_may_exist(
+        &self,
+        pose_world_part: &Isometry3<f64>,
+        opts: &SearchOptions,
+    ) -> Option<bool> {
+        let f = self.feasibility_for(opts)?;
+        let starts = self.start_nodes(pose_world_part);
+        if starts.is_empty() {
+            return None;
+        }
+        Some(f.start_may_reach(self, &starts))
+    }
+
+    fn search(
+        &self,
+        pose_world_part: &Isometry3<f64>,
+        starts: &[super::graph::Node],
+        opts: &SearchOptions,
+        prune: Option<&Feasibility>,
+    ) -> Result<Plan, SearchError> {
         let n_graph = self.nodes.len();
         let n_all = n_graph + starts.len();
         let node = |i: usize| {
@@ -324,6 +391,7 @@ impl RegraspGraph {
                     node: n_graph + k,
                     stage: 0,
                     axis: Vector3::zeros(),
+                    class: u32::MAX,
                     cost,
                     parent: None,
                     step: StepKind::Pick,
@@ -345,7 +413,7 @@ impl RegraspGraph {
                 if opts.robust && l.stage != 2 {
                     continue;
                 }
-                return Ok(self.reconstruct(&labels, li, &starts, pose_world_part));
+                return Ok(self.reconstruct(&labels, li, starts, pose_world_part));
             }
             let mount = &self.layout.arms[n.arm];
             let from_key = key_of(l.node);
@@ -356,8 +424,12 @@ impl RegraspGraph {
                          extra: f64,
                          stage: u8,
                          axis: Vector3<f64>,
+                         class: u32,
                          step: StepKind| {
-                if !self.invalid.is_empty() && self.invalid.contains(&(from_key, key_of(to))) {
+                if prune.is_some_and(|f| !f.keeps(to, stage, class)) {
+                    return;
+                }
+                if self.is_invalid(from_key, key_of(to)) {
                     return;
                 }
                 let next = node(to);
@@ -375,6 +447,7 @@ impl RegraspGraph {
                         node: to,
                         stage,
                         axis,
+                        class,
                         cost: l.cost + extra + opts.motion_cost_per_s * motion,
                         parent: Some(li),
                         step,
@@ -406,6 +479,7 @@ impl RegraspGraph {
                     0.0,
                     stage,
                     l.axis,
+                    l.class,
                     StepKind::Transfer,
                 );
             }
@@ -425,6 +499,7 @@ impl RegraspGraph {
                             opts.regrasp_cost,
                             0,
                             Vector3::zeros(),
+                            u32::MAX,
                             StepKind::SurfaceRegrasp,
                         );
                     }
@@ -452,6 +527,12 @@ impl RegraspGraph {
                     } else {
                         (l.stage, l.axis)
                     };
+                    let class = match prune {
+                        Some(f) if opts.robust => {
+                            f.pair_class(n.grasp, self.nodes[e.to as usize].grasp)
+                        }
+                        _ => l.class,
+                    };
                     relax(
                         &mut best,
                         &mut labels,
@@ -460,6 +541,7 @@ impl RegraspGraph {
                         opts.regrasp_cost,
                         stage,
                         axis,
+                        class,
                         step,
                     );
                 }
