@@ -257,7 +257,7 @@ impl Propagator<'_> {
 }
 
 /// 2-sigma bound of the worst point's displacement, m: max over `points` of
-/// 2 sqrt(lambda_max(Q J Sigma J^T Q^T)), J = [I, -[r]x], Q = I - n n^T (or I when `plane_normal` is None).
+/// `2 sqrt(lambda_max(Q J Sigma J^T Q^T))`, `J = [I, -[r]x]`, `Q = I - n n^T` (or I when `plane_normal` is None).
 pub fn worst_point_2sigma_m(
     s: &Cov6,
     points: &[Point3<f64>],
