@@ -1,8 +1,12 @@
 //! Per-tick cost of the whole-body controller on the scenarios: model update + QP build + solve,
-//! median, 99th percentile and worst, next to the anchors (the paper's 200 Hz = 5 ms per tick, and
-//! TSID's 0.2-0.4 ms for a 60-variable QP) and the project's target of 0.5 ms (1 kHz).
+//! median, p99, p99.9 and worst, with the split, next to the anchors (the paper's 200 Hz = 5 ms per
+//! tick, and TSID's 0.2-0.4 ms for a 60-variable QP) and the project's target of 0.5 ms (1 kHz).
+//! Each scenario runs twice in the same process, the active-set solver warm-started from the
+//! previous tick's active set (the controller's default) and cold-started, for the ratio; then the
+//! solve alone on recorded problems against clarabel. The load average is printed before and after
+//! (the machine is shared: the tail includes other processes' scheduling).
 //!
-//! `cargo bench -p humanoid-wbc` (add `-- --quick` for a shorter run).
+//! `cargo bench -p humanoid-wbc --bench tick` (add `-- --quick` for a fifth of the scenario time).
 
 use humanoid_wbc::qp::{ActiveSetSolver, ClarabelSolver, QpSolver};
 use humanoid_wbc::scenarios::{pick, scrape, RunOptions, ScenarioReport};
@@ -18,104 +22,157 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * q).round() as usize]
 }
 
-fn print(label: &str, r: &ScenarioReport) -> f64 {
-    let mut total: Vec<f64> = r.ticks.iter().map(|t| t.tick_compute_s).collect();
-    total.sort_by(f64::total_cmp);
-    let split = |k: usize| {
-        let mut v: Vec<f64> = r.ticks.iter().map(|t| t.tick_split_s[k]).collect();
-        v.sort_by(f64::total_cmp);
-        quantile(&v, 0.5)
-    };
-    let n = r.qps.first().map_or(0, |q| q.problem.n());
-    // p99 and worst include the scheduling noise of a shared 2-core machine.
-    let (med, p99, worst) = (
-        quantile(&total, 0.5),
-        quantile(&total, 0.99),
-        *total.last().unwrap_or(&0.0),
-    );
+fn sorted(v: impl Iterator<Item = f64>) -> Vec<f64> {
+    let mut v: Vec<f64> = v.collect();
+    v.sort_by(f64::total_cmp);
+    v
+}
+
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_else(|_| "n/a".into())
+}
+
+/// Distribution of one run: total per tick, and the solve alone.
+struct Figures {
+    total: Vec<f64>,
+    solve: Vec<f64>,
+}
+
+fn print(label: &str, r: &ScenarioReport) -> Figures {
+    let total = sorted(r.ticks.iter().map(|t| t.tick_compute_s));
+    let part = |k: usize| sorted(r.ticks.iter().map(|t| t.tick_split_s[k]));
+    let (model, build, solve) = (part(0), part(1), part(2));
+    let ms = |s: f64| s * 1e3;
     println!(
-        "{label}: {} ticks, solver {}{}",
+        "{label}: {} ticks, solver {}, {}",
         total.len(),
         r.summary.solver,
-        if n > 0 {
-            format!(", {n} QP variables")
-        } else {
-            String::new()
-        }
+        if r.summary.fell { "FELL" } else { "no fall" }
     );
     println!(
-        "  per tick: median {:.3} ms (model {:.3}, build {:.3}, solve {:.3}), p99 {:.3} ms, worst {:.3} ms",
-        med * 1e3,
-        split(0) * 1e3,
-        split(1) * 1e3,
-        split(2) * 1e3,
-        p99 * 1e3,
-        worst * 1e3
+        "  per tick: median {:.3} ms (model {:.3}, build {:.3}, solve {:.3}), p99 {:.3} ms, p99.9 {:.3} ms, worst {:.3} ms",
+        ms(quantile(&total, 0.5)),
+        ms(quantile(&model, 0.5)),
+        ms(quantile(&build, 0.5)),
+        ms(quantile(&solve, 0.5)),
+        ms(quantile(&total, 0.99)),
+        ms(quantile(&total, 0.999)),
+        ms(*total.last().unwrap_or(&0.0)),
     );
     println!(
-        "  paper 5 ms (200 Hz) / ours = {:.1}; ours / TSID 0.2-0.4 ms (60-variable QP) = {:.2}-{:.2}; ours / target 0.5 ms = {:.2} ({})",
+        "  p99 split: model {:.3}, build {:.3}, solve {:.3} ms; ticks over the 0.5 ms target: {} ({:.2} %)",
+        ms(quantile(&model, 0.99)),
+        ms(quantile(&build, 0.99)),
+        ms(quantile(&solve, 0.99)),
+        total.iter().filter(|&&t| t > TARGET_TICK_S).count(),
+        100.0 * total.iter().filter(|&&t| t > TARGET_TICK_S).count() as f64 / total.len() as f64
+    );
+    Figures { total, solve }
+}
+
+fn anchors(f: &Figures) {
+    let (med, p99) = (quantile(&f.total, 0.5), quantile(&f.total, 0.99));
+    println!(
+        "  anchors: paper 5 ms (200 Hz) / ours = {:.1}; ours / TSID 0.2-0.4 ms (60-variable QP) = {:.2}-{:.2}; median / target 0.5 ms = {:.2}, p99 / target = {:.2} ({})",
         PAPER_TICK_S / med,
         med / TSID_TICK_S.0,
         med / TSID_TICK_S.1,
         med / TARGET_TICK_S,
-        if med <= TARGET_TICK_S { "meets" } else { "misses" }
+        p99 / TARGET_TICK_S,
+        if p99 <= TARGET_TICK_S { "p99 meets" } else { "p99 misses" }
     );
-    med
+}
+
+fn compare(warm: &Figures, cold: &Figures) {
+    let ms = |s: f64| s * 1e3;
+    for (what, w, c) in [
+        ("solve", &warm.solve, &cold.solve),
+        ("tick", &warm.total, &cold.total),
+    ] {
+        println!(
+            "  {what} cold / warm: median {:.3} / {:.3} ms = {:.2}x, p99 {:.3} / {:.3} ms = {:.2}x, p99.9 {:.3} / {:.3} ms = {:.2}x",
+            ms(quantile(c, 0.5)),
+            ms(quantile(w, 0.5)),
+            quantile(c, 0.5) / quantile(w, 0.5),
+            ms(quantile(c, 0.99)),
+            ms(quantile(w, 0.99)),
+            quantile(c, 0.99) / quantile(w, 0.99),
+            ms(quantile(c, 0.999)),
+            ms(quantile(w, 0.999)),
+            quantile(c, 0.999) / quantile(w, 0.999),
+        );
+    }
 }
 
 fn solve_times(r: &ScenarioReport, solver: &mut dyn QpSolver) -> Vec<f64> {
     let mut x = DVector::zeros(0);
-    let mut t: Vec<f64> = r
-        .qps
-        .iter()
-        .map(|q| {
-            let t0 = Instant::now();
-            solver
-                .solve(&q.problem, &mut x)
-                .expect("recorded problem solves");
-            t0.elapsed().as_secs_f64()
-        })
-        .collect();
-    t.sort_by(f64::total_cmp);
-    t
+    sorted(r.qps.iter().map(|q| {
+        let t0 = Instant::now();
+        solver
+            .solve(&q.problem, &mut x)
+            .expect("recorded problem solves");
+        t0.elapsed().as_secs_f64()
+    }))
 }
 
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
+    println!("load average (1, 5, 15 min) before: {}", load_average());
     let model = Model::humanoid().expect("shipped model");
     let scale = if quick { 0.2 } else { 1.0 };
-    let base = RunOptions {
+    let warm = RunOptions {
         time_scale: scale,
         record_qp_every: Some(50),
         ..RunOptions::default()
     };
-    let scrape20 = scrape::run(
-        &model,
-        &scrape::ScrapeOptions::default(),
-        &base,
-        &mut |_| {},
-    )
-    .expect("scrape");
-    let ours = print("scrape 20 N, active-set (ours)", &scrape20);
-    let pick = pick::run(&model, &pick::PickOptions::default(), &base, &mut |_| {}).expect("pick");
-    print("squat and pick, active-set (ours)", &pick);
-    // The same recorded problems, solve only: clarabel against the active-set solver (cold, so
-    // the comparison carries no warm-start advantage).
-    let mut cold = ActiveSetSolver::new();
-    cold.warm_start = false;
-    let gi = solve_times(&scrape20, &mut cold);
+    let cold = RunOptions {
+        qp_cold_start: true,
+        record_qp_every: None,
+        ..warm.clone()
+    };
+    let scrape_opts = scrape::ScrapeOptions::default();
+    let scrape20 = scrape::run(&model, &scrape_opts, &warm, &mut |_| {}).expect("scrape");
+    let w = print("scrape 20 N, active-set warm-started", &scrape20);
+    anchors(&w);
+    let c = print(
+        "scrape 20 N, active-set cold-started",
+        &scrape::run(&model, &scrape_opts, &cold, &mut |_| {}).expect("scrape"),
+    );
+    compare(&w, &c);
+    let pick_opts = pick::PickOptions::default();
+    let w = print(
+        "squat and pick, active-set warm-started",
+        &pick::run(&model, &pick_opts, &warm, &mut |_| {}).expect("pick"),
+    );
+    anchors(&w);
+    let c = print(
+        "squat and pick, active-set cold-started",
+        &pick::run(&model, &pick_opts, &cold, &mut |_| {}).expect("pick"),
+    );
+    compare(&w, &c);
+    // The same recorded problems, solve only: clarabel against the active-set solver (cold: the
+    // problems are 50 ticks apart, so a warm start would carry no advantage anyway).
+    let mut gi = ActiveSetSolver::new();
+    gi.warm_start = false;
+    let gi = solve_times(&scrape20, &mut gi);
     let cl = solve_times(&scrape20, &mut ClarabelSolver::default());
-    println!("QP solve only, {} recorded scrape problems (70 variables, 18 equalities, 96 double-sided rows):", gi.len());
+    let n = scrape20.qps.first().map_or(0, |q| q.problem.n());
+    println!(
+        "QP solve only, {} recorded scrape problems ({n} variables, 18 equalities, 96 double-sided rows):",
+        gi.len()
+    );
     println!(
         "  active-set (cold): median {:.3} ms, worst {:.3} ms",
         quantile(&gi, 0.5) * 1e3,
         gi[gi.len() - 1] * 1e3
     );
     println!(
-        "  clarabel 0.11:     median {:.3} ms, worst {:.3} ms = {:.1}x the active-set median; with model and build it misses the 0.5 ms target by {:.1}x",
+        "  clarabel 0.11:     median {:.3} ms, worst {:.3} ms = {:.1}x the active-set median",
         quantile(&cl, 0.5) * 1e3,
         cl[cl.len() - 1] * 1e3,
         quantile(&cl, 0.5) / quantile(&gi, 0.5),
-        (quantile(&cl, 0.5) + ours - quantile(&gi, 0.5)) / TARGET_TICK_S
     );
+    println!("load average (1, 5, 15 min) after: {}", load_average());
 }

@@ -81,6 +81,15 @@ pub enum WbcError {
 
 /// Checks that every entry of `values` is finite; names the first bad one.
 pub fn check_finite(what: &str, values: &[f64]) -> Result<(), WbcError> {
+    // Branch-free pass first (vectorises; the QP solver checks ~13 000 numbers per tick), the
+    // search for the culprit only when there is one.
+    let mut bad = false;
+    for v in values {
+        bad |= !v.is_finite();
+    }
+    if !bad {
+        return Ok(());
+    }
     match values.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
         Some(i) => Err(WbcError::BadValue {

@@ -1,46 +1,129 @@
 //! Dense dual active-set QP solver after Goldfarb & Idnani, "A numerically stable dual method for
-//! solving strictly convex quadratic programs", Math. Programming 27 (1983), in the factored form of
-//! their section 4 (J = L^-T Q, R upper triangular, updated by Givens rotations when a constraint
-//! enters or leaves the active set).
+//! solving strictly convex quadratic programs", Math. Programming 27 (1983) 1-33, with a warm start
+//! from the previous solve's working set.
+//!
+//! # Factored form
+//!
+//! Goldfarb-Idnani (section 4) keep `J = L^-T Q` and `R` with `H = L L^T` and `J^T N_A = [R; 0]`,
+//! `N_A` the normals of the active set A. We keep the same quantities in range-space form and never
+//! form J: L itself (the Cholesky factor, whose column envelope follows H's block structure, here
+//! `blockdiag(H_vdot, H_lambda_left, H_lambda_right)`), the columns `V = L^-1 N_A`, and the
+//! Householder QR `V = Q [R; 0]` with Q held as its reflectors (Golub & Van Loan, *Matrix
+//! Computations*, 4th ed., sections 5.1.2-5.2.2). Every product with J becomes two triangular solves
+//! with L and q reflectors:
+//!
+//! - `d = J^T n = Q^T (L^-1 n)` (a forward solve that starts at the first non-zero of n, so a bound
+//!   `x_k >= l` costs a solve inside k's block),
+//! - the primal step `z = J_2 d_2 = L^-T Q [0; d_2]`, the dual step `r = R^-1 d_1` (GI eq. 4.3),
+//! - adding a constraint appends one reflector (O(n)) instead of rotating all of J (O(n^2)),
+//! - dropping one re-triangularises the QR from its position on, from the stored columns of V.
+//!
+//! The point and multipliers of an active set follow from the factors alone (GI section 4 with
+//! `y = J^-1 x`): `y_1 = R^-T b_A`, `y_2 = -(Q^T L^-1 g)_2`, `x = L^-T Q y`,
+//! `u = R^-1 (y_1 + (Q^T L^-1 g)_1)`.
+//!
+//! # Warm start
+//!
+//! The inequalities active at the previous solve of a problem of the same shape are the first guess
+//! of the working set, factored together with the equalities in one pass. Then:
+//!
+//! 1. if the equality-constrained minimum on that set is feasible (to the tolerance the iterations
+//!    stop at) and its multipliers are non-negative (no tolerance), it is the optimum (KKT) and the
+//!    solve ends without an iteration ([`WarmStart::Accepted`]);
+//! 2. otherwise guessed rows that are (numerically) dependent were left out when factoring, and the
+//!    guessed inequality with the most negative multiplier is dropped, and the point re-solved, until
+//!    all multipliers are non-negative. The pair is then an S-pair of GI (the minimum on its active
+//!    set, dual feasible), from which the dual method converges like from the unconstrained minimum
+//!    ([`WarmStart::Repaired`]);
+//! 3. should that run fail (a degenerate step, no convergence, or infeasibility reported), the
+//!    problem is solved again from a cold start, whose answer is returned ([`WarmStart::Restarted`]).
+//!
+//! A bad guess therefore costs time, never the answer. The cold start is the same code with an
+//! empty guess: when the equality-constrained minimum is feasible (every tick of the scrape) it
+//! ends after the factorisation, too.
 //!
 //! Written because clarabel, the maintained solver, needs more than the 0.5 ms/tick budget on our
-//! 70-variable problem (figures in the crate README, `cargo bench -p humanoid-wbc`). Warm start: the
-//! constraints active at the previous solve are tried first when the problem has the same shape.
-//! All buffers live in the solver and are reused: a solve of an unchanged shape does not allocate.
+//! 70-variable problem (figures in the crate README, `cargo bench -p humanoid-wbc`). All buffers
+//! live in the solver and are reused: a solve of an unchanged shape does not allocate.
 
 use super::{QpProblem, QpSolver};
 use crate::WbcError;
 use nalgebra::{DMatrix, DVector};
+
+/// How the last solve started (see the module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+#[non_exhaustive]
+pub enum WarmStart {
+    /// No guess tried: warm start off, the first solve of this shape, or an empty guess.
+    #[default]
+    Cold,
+    /// The guessed working set was optimal as it stood (no iteration).
+    Accepted,
+    /// The guess was not optimal; the dual method iterated from its dual-feasible part.
+    Repaired,
+    /// The repaired run failed; the answer is a cold start's.
+    Restarted,
+}
 
 /// The Goldfarb-Idnani solver with its workspace (see the module doc).
 #[derive(Debug, Clone, Default)]
 pub struct ActiveSetSolver {
     n: usize,
     m_eq: usize,
-    /// Columns: equality normals (a_i . x = b_i), then one-sided inequality normals (n_k . x >= b_k).
-    normals: DMatrix<f64>,
+    m_in: usize,
+    /// Per row of `[A_eq; C]`: `Some((k, a))` when the row is `a e_k` (a bound).
+    unit: Vec<Option<(usize, f64)>>,
+    /// Non-zeros counted per row while looking for bounds, and the column of the last one.
+    nnz: Vec<usize>,
+    last_nz: Vec<usize>,
+    /// Rows of `[A_eq; C]` that are not bounds.
+    dense: Vec<usize>,
+    /// Equalities in the order they are factored, and the column of their last non-zero.
+    eq_order: Vec<usize>,
+    eq_end: Vec<usize>,
+    /// Column r: row r of `[A_eq; C]` (filled for the rows that are not bounds).
+    rows: DMatrix<f64>,
+    /// One-sided right-hand sides: equality i is `a_i x = rhs[i]`; row i of C gives
+    /// `c_i x >= rhs[m_eq + 2 i]` and `-c_i x >= rhs[m_eq + 2 i + 1]`.
     rhs: Vec<f64>,
     present: Vec<bool>,
-    /// For a normal that is +-e_i (a bound): (i, sign); the slack and d = J^T n then cost O(1), O(n).
-    unit: Vec<Option<(usize, f64)>>,
-    j: DMatrix<f64>,
+    /// Cholesky factor of H (lower triangle; the upper holds leftovers of H).
+    l: DMatrix<f64>,
+    /// Column k of L is zero below row `l_end[k] - 1`.
+    l_end: Vec<usize>,
+    /// Column k: `L^-1 n` of the k-th active constraint.
+    basis: DMatrix<f64>,
+    /// Column k: Householder vector k (rows k..refl_end[k]).
+    refl: DMatrix<f64>,
+    refl_tau: Vec<f64>,
+    refl_end: Vec<usize>,
+    /// R of `V = Q [R; 0]` (top-left q x q).
     r: DMatrix<f64>,
+    vc: Vec<f64>,
     d: Vec<f64>,
     z: Vec<f64>,
     rv: Vec<f64>,
+    /// Multipliers of the active set, then the pending one of the constraint being added.
     u: Vec<f64>,
-    np: Vec<f64>,
+    work: Vec<f64>,
     active: Vec<usize>,
     is_active: Vec<bool>,
-    prev_active: Vec<usize>,
-    r_norm: f64,
+    guess: Vec<usize>,
     /// Try the previous active set first (on by default through [`ActiveSetSolver::new`]).
     pub warm_start: bool,
-    /// Active-set changes in the last solve.
+    /// Active-set changes in the last solve (iterations of the dual method, plus guessed
+    /// inequalities dropped for a negative multiplier).
     pub last_iterations: usize,
+    last_start: WarmStart,
 }
 
 const SOLVER: &str = "active-set";
+
+/// A step or a new column shorter than this (relative to the vector it came from) counts as zero:
+/// the constraint is dependent on the active set.
+const DEPENDENT_REL: f64 = 1e2 * f64::EPSILON;
+/// The same for a guessed row: a guess that close to dependent is left to the iterations.
+const GUESS_DEPENDENT_REL: f64 = 1e-8;
 
 /// Dot product with four accumulators (lets the compiler vectorise; the order of the sum differs
 /// from a plain loop only by rounding).
@@ -77,6 +160,12 @@ fn fail(reason: impl Into<String>) -> WbcError {
     }
 }
 
+/// Feasibility tolerance of a one-sided constraint with right-hand side `rhs`.
+#[inline]
+fn feas_tol(rhs: f64) -> f64 {
+    1e-9 * (1.0 + rhs.abs())
+}
+
 impl ActiveSetSolver {
     /// A solver with warm start on; buffers grow on the first solve.
     pub fn new() -> Self {
@@ -95,303 +184,581 @@ impl ActiveSetSolver {
             .map(move |&a| a - self.m_eq)
     }
 
+    /// Sets the working-set guess of the next solve (one-sided indices as in
+    /// [`ActiveSetSolver::active_inequalities`]), replacing the previous solution's. The guess is
+    /// only used when warm start is on and the next problem has the shape of the last one solved;
+    /// indices out of range, repeated, or of absent bounds are ignored.
+    pub fn set_guess(&mut self, inequalities: &[usize]) {
+        self.guess.clear();
+        self.guess
+            .extend(inequalities.iter().map(|&i| i + self.m_eq));
+        self.guess.sort_unstable();
+        self.guess.dedup();
+    }
+
+    /// How the last solve started.
+    pub fn last_start(&self) -> WarmStart {
+        self.last_start
+    }
+
+    /// The multipliers of the last solution, in the convention of [`QpProblem::kkt_residuals`]:
+    /// `H x + g = A_eq^T y + C^T z`, with `z_i >= 0` where the lower bound of row i is active and
+    /// `z_i <= 0` where its upper bound is.
+    pub fn multipliers(&self, y_eq: &mut DVector<f64>, z_in: &mut DVector<f64>) {
+        if y_eq.len() != self.m_eq {
+            *y_eq = DVector::zeros(self.m_eq);
+        }
+        if z_in.len() != self.m_in {
+            *z_in = DVector::zeros(self.m_in);
+        }
+        y_eq.fill(0.0);
+        z_in.fill(0.0);
+        for (k, &c) in self.active.iter().enumerate() {
+            if c < self.m_eq {
+                y_eq[c] = self.u[k];
+            } else {
+                let i = (c - self.m_eq) / 2;
+                let sign = if (c - self.m_eq).is_multiple_of(2) {
+                    1.0
+                } else {
+                    -1.0
+                };
+                z_in[i] += sign * self.u[k];
+            }
+        }
+    }
+
+    /// Row of `[A_eq; C]` and sign of one-sided constraint `c`.
+    #[inline]
+    fn row_sign(&self, c: usize) -> (usize, f64) {
+        if c < self.m_eq {
+            (c, 1.0)
+        } else {
+            let k = c - self.m_eq;
+            (
+                self.m_eq + k / 2,
+                if k.is_multiple_of(2) { 1.0 } else { -1.0 },
+            )
+        }
+    }
+
     fn load(&mut self, p: &QpProblem) {
         let n = p.n();
         let m_eq = p.a_eq.nrows();
-        let m_one = 2 * p.c.nrows();
-        let total = m_eq + m_one;
-        let same_shape = n == self.n && m_eq == self.m_eq && total == self.rhs.len();
+        let m_in = p.c.nrows();
+        let rows = m_eq + m_in;
+        let total = m_eq + 2 * m_in;
+        let same_shape =
+            n == self.n && m_eq == self.m_eq && m_in == self.m_in && !self.l.is_empty();
         if !same_shape {
-            self.normals = DMatrix::zeros(n, total);
+            self.unit = vec![None; rows];
+            self.nnz = vec![0; rows];
+            self.last_nz = vec![0; rows];
+            self.dense = Vec::with_capacity(rows);
+            self.eq_order = Vec::with_capacity(m_eq);
+            self.eq_end = vec![0; m_eq];
+            self.rows = DMatrix::zeros(n, rows);
             self.rhs = vec![0.0; total];
             self.present = vec![false; total];
-            self.unit = vec![None; total];
-            self.j = DMatrix::zeros(n, n);
+            self.l = DMatrix::zeros(n, n);
+            self.l_end = vec![0; n];
+            self.basis = DMatrix::zeros(n, n);
+            self.refl = DMatrix::zeros(n, n);
+            self.refl_tau = vec![0.0; n];
+            self.refl_end = vec![0; n];
             self.r = DMatrix::zeros(n, n);
+            self.vc = vec![0.0; n];
             self.d = vec![0.0; n];
             self.z = vec![0.0; n];
-            self.rv = vec![0.0; n + 1];
+            self.rv = vec![0.0; n];
             self.u = vec![0.0; n + 1];
-            self.np = vec![0.0; n];
+            self.work = vec![0.0; n];
             self.active = Vec::with_capacity(n + 1);
             self.is_active = vec![false; total];
-            self.prev_active = Vec::with_capacity(n + 1);
+            self.guess.clear();
+            self.guess.reserve(total);
         }
         self.n = n;
         self.m_eq = m_eq;
-        for i in 0..m_eq {
+        self.m_in = m_in;
+        // Bounds: rows with one non-zero (branch-free column-major scans, contiguous in A_eq and C).
+        self.nnz.iter_mut().for_each(|c| *c = 0);
+        for (offset, m) in [(0, &p.a_eq), (m_eq, &p.c)] {
+            let (nnz, last) = (
+                &mut self.nnz[offset..offset + m.nrows()],
+                &mut self.last_nz[offset..offset + m.nrows()],
+            );
             for k in 0..n {
-                self.normals[(k, i)] = p.a_eq[(i, k)];
-            }
-            // (rows of A_eq are strided in column-major storage; m_eq is small)
-            self.rhs[i] = p.b_eq[i];
-            self.present[i] = true;
-            self.unit[i] = None;
-        }
-        for i in 0..p.c.nrows() {
-            let (lo, up) = (m_eq + 2 * i, m_eq + 2 * i + 1);
-            for k in 0..n {
-                let c = p.c[(i, k)];
-                self.normals[(k, lo)] = c;
-                self.normals[(k, up)] = -c;
-            }
-            self.rhs[lo] = p.c_lower[i];
-            self.rhs[up] = -p.c_upper[i];
-            let row = p.c.row(i);
-            let mut single = None;
-            let mut count = 0;
-            for k in 0..n {
-                if row[k] != 0.0 {
-                    count += 1;
-                    single = Some(k);
+                let col = &m.as_slice()[k * m.nrows()..(k + 1) * m.nrows()];
+                for ((c, l), &a) in nnz.iter_mut().zip(last.iter_mut()).zip(col) {
+                    let nz = a != 0.0;
+                    *c += nz as usize;
+                    *l = if nz { k } else { *l };
                 }
             }
-            let unit = match (count, single) {
-                (1, Some(k)) if row[k] == 1.0 => Some(k),
-                _ => None,
+        }
+        self.dense.clear();
+        for r in 0..rows {
+            self.unit[r] = if self.nnz[r] == 1 {
+                let k = self.last_nz[r];
+                let a = if r < m_eq {
+                    p.a_eq[(r, k)]
+                } else {
+                    p.c[(r - m_eq, k)]
+                };
+                Some((k, a))
+            } else {
+                self.dense.push(r);
+                None
             };
-            self.unit[lo] = unit.map(|k| (k, 1.0));
-            self.unit[up] = unit.map(|k| (k, -1.0));
+        }
+        // Dense rows, transposed into contiguous columns.
+        for k in 0..n {
+            let (ca, cc) = (p.a_eq.column(k), p.c.column(k));
+            for &r in &self.dense {
+                self.rows[(k, r)] = if r < m_eq { ca[r] } else { cc[r - m_eq] };
+            }
+        }
+        // Equalities in order of their last non-zero: for block-structured rows (the feet's, zero
+        // on the contact forces) the reflectors stay inside the leading block.
+        self.eq_order.clear();
+        self.eq_order.extend(0..m_eq);
+        for i in 0..m_eq {
+            self.eq_end[i] = match self.unit[i] {
+                Some((k, _)) => k,
+                None => {
+                    let col = &self.rows.as_slice()[i * n..(i + 1) * n];
+                    col.iter().rposition(|&a| a != 0.0).unwrap_or(0)
+                }
+            };
+        }
+        // (insertion sort, stable, no allocation)
+        for i in 1..m_eq {
+            let mut j = i;
+            while j > 0 && self.eq_end[self.eq_order[j - 1]] > self.eq_end[self.eq_order[j]] {
+                self.eq_order.swap(j - 1, j);
+                j -= 1;
+            }
+        }
+        for i in 0..m_eq {
+            self.rhs[i] = p.b_eq[i];
+            self.present[i] = true;
+        }
+        for i in 0..m_in {
+            let (lo, up) = (m_eq + 2 * i, m_eq + 2 * i + 1);
+            self.rhs[lo] = p.c_lower[i];
+            self.rhs[up] = -p.c_upper[i];
             self.present[lo] = p.c_lower[i].is_finite();
             self.present[up] = p.c_upper[i].is_finite();
         }
-        if !same_shape {
-            self.prev_active.clear();
-        }
     }
 
-    /// H = L L^T (right-looking, column slices), then J = L^-T (upper triangular), the start of
-    /// Goldfarb-Idnani's factored form.
+    /// H = L L^T, right-looking by columns, skipping the zeros below each column's last non-zero
+    /// (for a block-diagonal H the blocks factor independently).
     fn factor(&mut self, h: &DMatrix<f64>) -> Result<(), WbcError> {
         let n = self.n;
-        let l = &mut self.r;
-        l.copy_from(h);
-        {
-            let a = l.as_mut_slice();
-            for c in 0..n {
-                let pivot = a[c * n + c];
-                // (written so that a NaN pivot fails too)
-                if pivot.partial_cmp(&(1e-14 * (1.0 + h[(c, c)].abs())))
-                    != Some(std::cmp::Ordering::Greater)
-                {
-                    return Err(fail(format!(
-                        "Hessian is not positive definite (pivot {pivot:e} at column {c})"
-                    )));
-                }
-                let lcc = pivot.sqrt();
-                a[c * n + c] = lcc;
-                for v in &mut a[c * n + c + 1..(c + 1) * n] {
-                    *v /= lcc;
-                }
-                let (left, right) = a.split_at_mut((c + 1) * n);
-                let col_c = &left[c * n..(c + 1) * n];
-                for k in c + 1..n {
-                    let akc = col_c[k];
-                    if akc != 0.0 {
-                        let col_k = &mut right[(k - c - 1) * n..(k - c) * n];
-                        for i in k..n {
-                            col_k[i] -= col_c[i] * akc;
-                        }
-                    }
-                }
-            }
-        }
-        // J = L^-T: column c of L^-1 by column-oriented forward substitution, written as row c of J.
-        let a = self.r.as_slice();
-        let j = self.j.as_mut_slice();
-        j.iter_mut().for_each(|v| *v = 0.0);
-        let y = &mut self.z;
+        self.l.copy_from(h);
+        let a = self.l.as_mut_slice();
         for c in 0..n {
-            y.iter_mut().for_each(|v| *v = 0.0);
-            y[c] = 1.0;
-            for k in c..n {
-                let col = &a[k * n..(k + 1) * n];
-                let yk = y[k] / col[k];
-                y[k] = yk;
-                if yk != 0.0 {
-                    for i in k + 1..n {
-                        y[i] -= col[i] * yk;
-                    }
+            let pivot = a[c * n + c];
+            // (written so that a NaN pivot fails too)
+            if pivot.partial_cmp(&(1e-14 * (1.0 + h[(c, c)].abs())))
+                != Some(std::cmp::Ordering::Greater)
+            {
+                return Err(fail(format!(
+                    "Hessian is not positive definite (pivot {pivot:e} at column {c})"
+                )));
+            }
+            let lcc = pivot.sqrt();
+            a[c * n + c] = lcc;
+            let mut end = n;
+            while end > c + 1 && a[c * n + end - 1] == 0.0 {
+                end -= 1;
+            }
+            self.l_end[c] = end;
+            for v in &mut a[c * n + c + 1..c * n + end] {
+                *v /= lcc;
+            }
+            let (left, right) = a.split_at_mut((c + 1) * n);
+            let col_c = &left[c * n..c * n + end];
+            for k in c + 1..end {
+                let akc = col_c[k];
+                if akc != 0.0 {
+                    let col_k = &mut right[(k - c - 1) * n..(k - c - 1) * n + end];
+                    axpy(-akc, &col_c[k..end], &mut col_k[k..end]);
                 }
             }
-            for i in c..n {
-                j[i * n + c] = y[i];
-            }
         }
-        self.r.fill(0.0);
         Ok(())
     }
 
-    fn load_normal(&mut self, c: usize) {
-        for k in 0..self.n {
-            self.np[k] = self.normals[(k, c)];
+    /// Solves L y = y in place for a y that is zero before `start`.
+    fn forward(l: &DMatrix<f64>, l_end: &[usize], start: usize, y: &mut [f64]) {
+        let n = y.len();
+        let a = l.as_slice();
+        for k in start..n {
+            if y[k] != 0.0 {
+                let col = &a[k * n..k * n + l_end[k]];
+                let yk = y[k] / col[k];
+                y[k] = yk;
+                axpy(-yk, &col[k + 1..], &mut y[k + 1..l_end[k]]);
+            }
         }
     }
 
-    /// d = J^T n_p (for constraint `c`, or for the loaded `np` when `c` is `None`).
-    fn compute_d(&mut self, c: Option<usize>) {
-        if let Some((i, sign)) = c.and_then(|c| self.unit[c]) {
-            for k in 0..self.n {
-                self.d[k] = sign * self.j[(i, k)];
-            }
-            return;
+    /// Solves L^T x = y in place.
+    fn backward(l: &DMatrix<f64>, l_end: &[usize], y: &mut [f64]) {
+        let n = y.len();
+        let a = l.as_slice();
+        for k in (0..n).rev() {
+            let col = &a[k * n..k * n + l_end[k]];
+            y[k] = (y[k] - dot(&col[k + 1..], &y[k + 1..l_end[k]])) / col[k];
         }
+    }
+
+    /// y <- Q^T y (reflectors 0..q in order).
+    fn apply_qt(&self, q: usize, y: &mut [f64]) {
         let n = self.n;
-        let j = self.j.as_slice();
-        for k in 0..n {
-            self.d[k] = dot(&j[k * n..(k + 1) * n], &self.np);
+        let h = self.refl.as_slice();
+        for k in 0..q {
+            let (tau, end) = (self.refl_tau[k], self.refl_end[k]);
+            if tau != 0.0 {
+                let v = &h[k * n + k..k * n + end];
+                let s = tau * dot(v, &y[k..end]);
+                axpy(-s, v, &mut y[k..end]);
+            }
         }
     }
 
-    /// z = J_2 d_2 (primal step direction), r = R^-1 d_1 (dual step direction).
-    fn update_z_r(&mut self) {
-        let (n, iq) = (self.n, self.active.len());
-        self.z.iter_mut().for_each(|v| *v = 0.0);
-        let j = self.j.as_slice();
-        for k in iq..n {
-            let dk = self.d[k];
-            if dk != 0.0 {
-                axpy(dk, &j[k * n..(k + 1) * n], &mut self.z);
-            }
-        }
-        for i in (0..iq).rev() {
-            let mut s = self.d[i];
-            for k in i + 1..iq {
-                s -= self.r[(i, k)] * self.rv[k];
-            }
-            self.rv[i] = s / self.r[(i, i)];
-        }
-    }
-
-    /// Givens rotations that zero d[iq+1..] into d[iq], applied to J; appends column d[..=iq] to R.
-    fn add_constraint(&mut self, c: usize) -> bool {
+    /// y <- Q y (reflectors q-1..0).
+    fn apply_q(&self, q: usize, y: &mut [f64]) {
         let n = self.n;
-        let iq = self.active.len();
-        for jj in (iq + 1..n).rev() {
-            let (mut cc, mut ss) = (self.d[jj - 1], self.d[jj]);
-            let h = (cc * cc + ss * ss).sqrt();
-            if h == 0.0 {
-                continue;
-            }
-            self.d[jj] = 0.0;
-            ss /= h;
-            cc /= h;
-            if cc < 0.0 {
-                cc = -cc;
-                ss = -ss;
-                self.d[jj - 1] = -h;
-            } else {
-                self.d[jj - 1] = h;
-            }
-            let xny = ss / (1.0 + cc);
-            let (left, right) = self.j.as_mut_slice().split_at_mut(jj * n);
-            let (c0, c1) = (&mut left[(jj - 1) * n..], &mut right[..n]);
-            for (a0, a1) in c0.iter_mut().zip(c1.iter_mut()) {
-                let (t1, t2) = (*a0, *a1);
-                let a = t1 * cc + t2 * ss;
-                *a0 = a;
-                *a1 = xny * (t1 + a) - t2;
+        let h = self.refl.as_slice();
+        for k in (0..q).rev() {
+            let (tau, end) = (self.refl_tau[k], self.refl_end[k]);
+            if tau != 0.0 {
+                let v = &h[k * n + k..k * n + end];
+                let s = tau * dot(v, &y[k..end]);
+                axpy(-s, v, &mut y[k..end]);
             }
         }
-        for i in 0..=iq {
-            self.r[(i, iq)] = self.d[i];
-        }
-        if self.d[iq].abs() <= f64::EPSILON * self.r_norm.max(1.0) * 10.0 {
-            for i in 0..=iq {
-                self.r[(i, iq)] = 0.0;
+    }
+
+    /// vc = L^-1 n_c, d = Q^T vc (q = the active set's size).
+    fn load_candidate(&mut self, c: usize) {
+        let n = self.n;
+        let (row, sign) = self.row_sign(c);
+        self.vc.iter_mut().for_each(|v| *v = 0.0);
+        let start = match self.unit[row] {
+            Some((k, a)) => {
+                self.vc[k] = sign * a;
+                k
             }
+            None => {
+                let col = &self.rows.as_slice()[row * n..(row + 1) * n];
+                for (v, &a) in self.vc.iter_mut().zip(col) {
+                    *v = sign * a;
+                }
+                col.iter().position(|&a| a != 0.0).unwrap_or(n)
+            }
+        };
+        Self::forward(&self.l, &self.l_end, start, &mut self.vc);
+        self.d.copy_from_slice(&self.vc);
+        let mut d = std::mem::take(&mut self.d);
+        self.apply_qt(self.active.len(), &mut d);
+        self.d = d;
+    }
+
+    /// Householder reflector at position q that maps `y[q..]` onto `alpha e_q`; stores it and
+    /// returns alpha (`y[q..]` is left untouched).
+    fn make_reflector(&mut self, q: usize, y: &[f64]) -> f64 {
+        let n = self.n;
+        let mut end = n;
+        while end > q && y[end - 1] == 0.0 {
+            end -= 1;
+        }
+        let x0 = y[q];
+        let tail: f64 = if end > q + 1 {
+            dot(&y[q + 1..end], &y[q + 1..end])
+        } else {
+            0.0
+        };
+        if tail == 0.0 {
+            self.refl_tau[q] = 0.0;
+            self.refl_end[q] = q + 1;
+            return x0;
+        }
+        let norm = (x0 * x0 + tail).sqrt();
+        let alpha = if x0 >= 0.0 { -norm } else { norm };
+        let col = &mut self.refl.as_mut_slice()[q * n..(q + 1) * n];
+        col[q] = x0 - alpha;
+        col[q + 1..end].copy_from_slice(&y[q + 1..end]);
+        // v^T v = (x0 - alpha)^2 + tail = 2 norm (norm + |x0|)
+        self.refl_tau[q] = 1.0 / (norm * (norm + x0.abs()));
+        self.refl_end[q] = end;
+        alpha
+    }
+
+    /// Appends constraint `c` whose `vc` and `d` are loaded, if it is independent of the active set
+    /// (the part of d outside R's columns longer than `rel` times vc). Returns whether it was added.
+    fn push_active(&mut self, c: usize, rel: f64) -> bool {
+        let (n, q) = (self.n, self.active.len());
+        if q >= n {
             return false;
         }
-        self.r_norm = self.r_norm.max(self.d[iq].abs());
-        self.active.push(c);
-        self.is_active[c] = true;
-        true
+        let vnorm = dot(&self.vc, &self.vc).sqrt();
+        let d = std::mem::take(&mut self.d);
+        let alpha = self.make_reflector(q, &d);
+        let ok = alpha.abs() > rel * vnorm && alpha.is_finite();
+        if ok {
+            self.r.view_mut((0, q), (q, 1)).copy_from_slice(&d[..q]);
+            self.r[(q, q)] = alpha;
+            self.basis.column_mut(q).copy_from_slice(&self.vc);
+            self.active.push(c);
+            self.is_active[c] = true;
+        }
+        self.d = d;
+        ok
     }
 
-    /// Removes the constraint at active position `pos` (its multiplier and R column shift out; the
-    /// pending multiplier u[iq] moves down with them), re-triangularising R and rotating J.
-    fn drop_constraint(&mut self, pos: usize) {
-        let n = self.n;
-        let iq = self.active.len();
+    /// Removes the constraint at active position `pos`; its multiplier and those after it (the
+    /// pending one included) shift down; the QR is recomputed from `pos` on from the stored columns.
+    fn drop_active(&mut self, pos: usize) {
+        let q = self.active.len();
         let c = self.active.remove(pos);
         self.is_active[c] = false;
-        for i in pos..iq {
+        for i in pos..q {
             self.u[i] = self.u[i + 1];
-            for jr in 0..n {
-                self.r[(jr, i)] = if i + 1 < iq { self.r[(jr, i + 1)] } else { 0.0 };
-            }
         }
-        self.u[iq] = 0.0;
-        let iq = iq - 1;
-        for jj in pos..iq {
-            let (mut cc, mut ss) = (self.r[(jj, jj)], self.r[(jj + 1, jj)]);
-            let h = (cc * cc + ss * ss).sqrt();
-            if h == 0.0 {
-                continue;
-            }
-            cc /= h;
-            ss /= h;
-            self.r[(jj + 1, jj)] = 0.0;
-            if cc < 0.0 {
-                self.r[(jj, jj)] = -h;
-                cc = -cc;
-                ss = -ss;
-            } else {
-                self.r[(jj, jj)] = h;
-            }
-            let xny = ss / (1.0 + cc);
-            for k in jj + 1..iq {
-                let t1 = self.r[(jj, k)];
-                let t2 = self.r[(jj + 1, k)];
-                let a = t1 * cc + t2 * ss;
-                self.r[(jj, k)] = a;
-                self.r[(jj + 1, k)] = xny * (t1 + a) - t2;
-            }
-            let (left, right) = self.j.as_mut_slice().split_at_mut((jj + 1) * n);
-            let (c0, c1) = (&mut left[jj * n..], &mut right[..n]);
-            for (a0, a1) in c0.iter_mut().zip(c1.iter_mut()) {
-                let (t1, t2) = (*a0, *a1);
-                let a = t1 * cc + t2 * ss;
-                *a0 = a;
-                *a1 = xny * (a + t1) - t2;
-            }
+        self.u[q] = 0.0;
+        for k in pos..q - 1 {
+            let (left, right) = self.basis.as_mut_slice().split_at_mut((k + 1) * self.n);
+            left[k * self.n..].copy_from_slice(&right[..self.n]);
         }
+        let mut y = std::mem::take(&mut self.work);
+        for k in pos..q - 1 {
+            y.copy_from_slice(self.basis.column(k).as_slice());
+            self.apply_qt(k, &mut y);
+            let alpha = self.make_reflector(k, &y);
+            self.r.view_mut((0, k), (k, 1)).copy_from_slice(&y[..k]);
+            self.r[(k, k)] = alpha;
+        }
+        self.work = y;
     }
 
-    fn slack(&self, c: usize, x: &DVector<f64>) -> f64 {
-        match self.unit[c] {
-            Some((i, sign)) => sign * x[i] - self.rhs[c],
-            None => {
-                dot(
-                    &self.normals.as_slice()[c * self.n..(c + 1) * self.n],
-                    x.as_slice(),
-                ) - self.rhs[c]
+    /// The minimum on the active set and its multipliers from the factors (module doc).
+    fn solve_on_active(&mut self, g: &DVector<f64>, x: &mut DVector<f64>) {
+        let q = self.active.len();
+        // h = Q^T L^-1 g
+        let mut h = std::mem::take(&mut self.work);
+        h.copy_from_slice(g.as_slice());
+        let start = h.iter().position(|&v| v != 0.0).unwrap_or(self.n);
+        Self::forward(&self.l, &self.l_end, start, &mut h);
+        self.apply_qt(q, &mut h);
+        // y_1 = R^-T b_A into rv
+        for k in 0..q {
+            let mut s = self.rhs[self.active[k]];
+            for i in 0..k {
+                s -= self.r[(i, k)] * self.rv[i];
             }
+            self.rv[k] = s / self.r[(k, k)];
         }
+        // u = R^-1 (y_1 + h_1)
+        for k in (0..q).rev() {
+            let mut s = self.rv[k] + h[k];
+            for j in k + 1..q {
+                s -= self.r[(k, j)] * self.u[j];
+            }
+            self.u[k] = s / self.r[(k, k)];
+        }
+        // x = L^-T Q [y_1; -h_2]
+        let y = x.as_mut_slice();
+        y[..q].copy_from_slice(&self.rv[..q]);
+        for k in q..self.n {
+            y[k] = -h[k];
+        }
+        self.apply_q(q, y);
+        Self::backward(&self.l, &self.l_end, y);
+        self.work = h;
     }
 
-    /// Most violated inactive inequality, previous active set first when warm starting.
-    fn most_violated(&self, x: &DVector<f64>) -> Option<usize> {
-        let tol = |c: usize| 1e-9 * (1.0 + self.rhs[c].abs());
-        let pick = |iter: &mut dyn Iterator<Item = usize>| {
-            let mut best: Option<(usize, f64)> = None;
-            for c in iter {
-                if !self.present[c] || self.is_active[c] {
-                    continue;
-                }
-                let s = self.slack(c, x);
-                if s < -tol(c) && best.is_none_or(|(_, bs)| s < bs) {
+    /// Slack of one-sided constraint c at x (>= 0 when satisfied).
+    #[inline]
+    fn slack(&self, c: usize, x: &[f64]) -> f64 {
+        let (row, sign) = self.row_sign(c);
+        let cx = match self.unit[row] {
+            Some((k, a)) => a * x[k],
+            None => dot(&self.rows.as_slice()[row * self.n..(row + 1) * self.n], x),
+        };
+        sign * cx - self.rhs[c]
+    }
+
+    /// Most violated inactive inequality (GI's choice), by slack.
+    fn most_violated(&self, x: &[f64]) -> Option<usize> {
+        let mut best: Option<(usize, f64)> = None;
+        for i in 0..self.m_in {
+            let (lo, up) = (self.m_eq + 2 * i, self.m_eq + 2 * i + 1);
+            let row = self.m_eq + i;
+            let cx = match self.unit[row] {
+                Some((k, a)) => a * x[k],
+                None => dot(&self.rows.as_slice()[row * self.n..(row + 1) * self.n], x),
+            };
+            for (c, s) in [(lo, cx - self.rhs[lo]), (up, -cx - self.rhs[up])] {
+                if self.present[c]
+                    && !self.is_active[c]
+                    && s < -feas_tol(self.rhs[c])
+                    && best.is_none_or(|(_, bs)| s < bs)
+                {
                     best = Some((c, s));
                 }
             }
-            best.map(|b| b.0)
-        };
-        if self.warm_start {
-            if let Some(c) = pick(&mut self.prev_active.iter().copied()) {
-                return Some(c);
+        }
+        best.map(|b| b.0)
+    }
+
+    /// One run of the method from the equalities plus, with `use_guess`, the guessed working set.
+    fn run(
+        &mut self,
+        p: &QpProblem,
+        x: &mut DVector<f64>,
+        use_guess: bool,
+    ) -> Result<WarmStart, WbcError> {
+        let n = self.n;
+        self.active.clear();
+        self.is_active.iter_mut().for_each(|a| *a = false);
+        self.u.iter_mut().for_each(|u| *u = 0.0);
+        self.last_iterations = 0;
+        for e in 0..self.m_eq {
+            let i = self.eq_order[e];
+            self.load_candidate(i);
+            if !self.push_active(i, DEPENDENT_REL) {
+                return Err(fail(format!(
+                    "equality {i} is linearly dependent on the others"
+                )));
             }
         }
-        pick(&mut (self.m_eq..self.rhs.len()))
+        let mut repaired = false;
+        if use_guess {
+            for k in 0..self.guess.len() {
+                let c = self.guess[k];
+                if c >= self.rhs.len() || !self.present[c] || self.is_active[c] {
+                    continue;
+                }
+                self.load_candidate(c);
+                if !self.push_active(c, GUESS_DEPENDENT_REL) {
+                    repaired = true;
+                }
+            }
+        }
+        self.solve_on_active(&p.g, x);
+        if use_guess {
+            // Drop guessed inequalities with negative multipliers until the pair is dual feasible.
+            // No tolerance: a multiplier of -1e-7 on a contact force whose curvature is the 1e-6
+            // regularisation is 0.1 N off the optimum (GI's own steps keep u >= 0 exactly).
+            loop {
+                let mut worst: Option<(usize, f64)> = None;
+                for k in self.m_eq..self.active.len() {
+                    if self.u[k] < 0.0 && worst.is_none_or(|(_, w)| self.u[k] < w) {
+                        worst = Some((k, self.u[k]));
+                    }
+                }
+                let Some((pos, _)) = worst else { break };
+                self.drop_active(pos);
+                self.last_iterations += 1;
+                repaired = true;
+                self.solve_on_active(&p.g, x);
+            }
+        }
+        let max_iter = 10 * (n + self.rhs.len()) + 100;
+        let mut iterated = false;
+        'outer: while let Some(c) = self.most_violated(x.as_slice()) {
+            iterated = true;
+            let iq0 = self.active.len();
+            self.u[iq0] = 0.0;
+            loop {
+                self.last_iterations += 1;
+                if self.last_iterations > max_iter {
+                    return Err(fail(format!(
+                        "no convergence after {max_iter} active-set changes"
+                    )));
+                }
+                let iq = self.active.len();
+                self.load_candidate(c);
+                // Dual step r = R^-1 d_1.
+                for i in (0..iq).rev() {
+                    let mut s = self.d[i];
+                    for k in i + 1..iq {
+                        s -= self.r[(i, k)] * self.rv[k];
+                    }
+                    self.rv[i] = s / self.r[(i, i)];
+                }
+                // Primal step z = L^-T Q [0; d_2], and z^T n_c = |d_2|^2.
+                let d2: f64 = dot(&self.d[iq..], &self.d[iq..]);
+                let vn = dot(&self.vc, &self.vc);
+                let has_step = d2 > (DEPENDENT_REL * DEPENDENT_REL) * vn;
+                if has_step {
+                    let mut z = std::mem::take(&mut self.z);
+                    z[..iq].iter_mut().for_each(|v| *v = 0.0);
+                    z[iq..].copy_from_slice(&self.d[iq..]);
+                    self.apply_q(iq, &mut z);
+                    Self::backward(&self.l, &self.l_end, &mut z);
+                    self.z = z;
+                }
+                let mut t1 = f64::INFINITY;
+                let mut leave = None;
+                for k in 0..iq {
+                    if self.active[k] >= self.m_eq && self.rv[k] > 0.0 {
+                        let t = self.u[k] / self.rv[k];
+                        if t < t1 {
+                            t1 = t;
+                            leave = Some(k);
+                        }
+                    }
+                }
+                let s = self.slack(c, x.as_slice());
+                let t2 = if has_step { -s / d2 } else { f64::INFINITY };
+                if t1.is_infinite() && t2.is_infinite() {
+                    return Err(fail(format!(
+                        "infeasible: inequality {} cannot be satisfied",
+                        c - self.m_eq
+                    )));
+                }
+                let t = t1.min(t2);
+                if t2.is_finite() {
+                    axpy(t, &self.z, x.as_mut_slice());
+                }
+                for k in 0..iq {
+                    self.u[k] -= t * self.rv[k];
+                }
+                self.u[iq] += t;
+                if t2.is_finite() && t2 <= t1 {
+                    let pending = self.u[iq];
+                    if !self.push_active(c, DEPENDENT_REL) {
+                        return Err(fail(format!(
+                            "degenerate: inequality {} is dependent on the active set",
+                            c - self.m_eq
+                        )));
+                    }
+                    self.u[iq] = pending;
+                    continue 'outer;
+                }
+                if let Some(pos) = leave {
+                    self.drop_active(pos);
+                }
+            }
+        }
+        if iterated {
+            // The point and multipliers of the final active set from the factors, free of the
+            // rounding the steps accumulated.
+            self.solve_on_active(&p.g, x);
+        }
+        Ok(if !use_guess {
+            WarmStart::Cold
+        } else if repaired || iterated {
+            WarmStart::Repaired
+        } else {
+            WarmStart::Accepted
+        })
     }
 }
 
@@ -408,117 +775,28 @@ impl QpSolver for ActiveSetSolver {
         p.validate()?;
         self.load(p);
         self.factor(&p.h)?;
-        let n = self.n;
-        if x.len() != n {
-            *x = DVector::zeros(n);
+        if x.len() != self.n {
+            *x = DVector::zeros(self.n);
         }
-        // Unconstrained minimum x = -H^-1 g = -J J^T g.
-        self.np
-            .iter_mut()
-            .zip(p.g.iter())
-            .for_each(|(a, b)| *a = *b);
-        self.compute_d(None);
-        x.fill(0.0);
-        for k in 0..n {
-            axpy(
-                -self.d[k],
-                &self.j.as_slice()[k * n..(k + 1) * n],
-                x.as_mut_slice(),
-            );
-        }
-        self.active.clear();
-        self.is_active.iter_mut().for_each(|a| *a = false);
-        self.u.iter_mut().for_each(|u| *u = 0.0);
-        self.r_norm = 1.0;
-        self.last_iterations = 0;
-        for i in 0..self.m_eq {
-            self.load_normal(i);
-            self.compute_d(Some(i));
-            self.update_z_r();
-            let iq = self.active.len();
-            let zn = dot(&self.z, &self.np);
-            let t2 = if zn.abs() > 1e-14 {
-                -self.slack(i, x) / zn
-            } else {
-                0.0
-            };
-            axpy(t2, &self.z, x.as_mut_slice());
-            self.u[iq] = t2;
-            for k in 0..iq {
-                self.u[k] -= t2 * self.rv[k];
+        let use_guess = self.warm_start && !self.guess.is_empty();
+        let result = match self.run(p, x, use_guess) {
+            Err(_) if use_guess => self.run(p, x, false).map(|_| WarmStart::Restarted),
+            r => r,
+        };
+        self.guess.clear();
+        match result {
+            Ok(start) => {
+                self.last_start = start;
+                let m_eq = self.m_eq;
+                self.guess
+                    .extend(self.active.iter().copied().filter(|&a| a >= m_eq));
+                self.guess.sort_unstable();
+                Ok(())
             }
-            if !self.add_constraint(i) {
-                return Err(fail(format!(
-                    "equality {i} is linearly dependent on the others"
-                )));
+            Err(e) => {
+                self.last_start = WarmStart::Cold;
+                Err(e)
             }
         }
-        let max_iter = 10 * (n + self.rhs.len()) + 100;
-        'outer: while let Some(c) = self.most_violated(x) {
-            let iq0 = self.active.len();
-            self.u[iq0] = 0.0;
-            loop {
-                self.last_iterations += 1;
-                if self.last_iterations > max_iter {
-                    return Err(fail(format!(
-                        "no convergence after {max_iter} active-set changes"
-                    )));
-                }
-                let iq = self.active.len();
-                self.load_normal(c);
-                self.compute_d(Some(c));
-                self.update_z_r();
-                let mut t1 = f64::INFINITY;
-                let mut leave = None;
-                for k in 0..iq {
-                    if self.active[k] >= self.m_eq && self.rv[k] > 0.0 {
-                        let t = self.u[k] / self.rv[k];
-                        if t < t1 {
-                            t1 = t;
-                            leave = Some(k);
-                        }
-                    }
-                }
-                let zz = dot(&self.z, &self.z);
-                let zn = dot(&self.z, &self.np);
-                let s = self.slack(c, x);
-                let t2 = if zz > 1e-24 && zn > 0.0 {
-                    -s / zn
-                } else {
-                    f64::INFINITY
-                };
-                if t1.is_infinite() && t2.is_infinite() {
-                    return Err(fail(format!(
-                        "infeasible: inequality {} cannot be satisfied",
-                        c - self.m_eq
-                    )));
-                }
-                let t = t1.min(t2);
-                if t2.is_finite() {
-                    axpy(t, &self.z, x.as_mut_slice());
-                }
-                for k in 0..iq {
-                    self.u[k] -= t * self.rv[k];
-                }
-                self.u[iq] += t;
-                if t2.is_finite() && t2 <= t1 {
-                    if !self.add_constraint(c) {
-                        return Err(fail(format!(
-                            "degenerate: inequality {} is dependent on the active set",
-                            c - self.m_eq
-                        )));
-                    }
-                    continue 'outer;
-                }
-                if let Some(pos) = leave {
-                    self.drop_constraint(pos);
-                }
-            }
-        }
-        self.prev_active.clear();
-        let m_eq = self.m_eq;
-        self.prev_active
-            .extend(self.active.iter().copied().filter(|&a| a >= m_eq));
-        Ok(())
     }
 }

@@ -11,6 +11,19 @@ use nalgebra::{DMatrix, DVector};
 pub struct ClarabelSolver {
     /// Iterations of the last solve.
     pub last_iterations: u32,
+    y_eq: DVector<f64>,
+    z_in: DVector<f64>,
+}
+
+impl ClarabelSolver {
+    /// The multipliers of the last solution in the convention of
+    /// [`QpProblem::kkt_residuals`](super::QpProblem::kkt_residuals). Clarabel's own satisfy
+    /// `H x + g + A^T z = 0` with `z >= 0` on our rows `[A_eq; C_upper; -C_lower]`, so `y = -z_eq`
+    /// and `z_i = z_lower,i - z_upper,i`.
+    pub fn multipliers(&self, y_eq: &mut DVector<f64>, z_in: &mut DVector<f64>) {
+        y_eq.clone_from(&self.y_eq);
+        z_in.clone_from(&self.z_in);
+    }
 }
 
 fn csc(rows: &[&DMatrix<f64>], upper_only: bool) -> CscMatrix<f64> {
@@ -79,6 +92,16 @@ impl QpSolver for ClarabelSolver {
         match solver.solution.status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => {
                 *x = DVector::from_column_slice(&solver.solution.x);
+                let z = &solver.solution.z;
+                let m_eq = p.a_eq.nrows();
+                self.y_eq = -DVector::from_column_slice(&z[..m_eq]);
+                self.z_in = DVector::zeros(p.c.nrows());
+                for (k, &i) in upper.iter().enumerate() {
+                    self.z_in[i] -= z[m_eq + k];
+                }
+                for (k, &i) in lower.iter().enumerate() {
+                    self.z_in[i] += z[m_eq + upper.len() + k];
+                }
                 Ok(())
             }
             s => Err(WbcError::QpFailed {

@@ -9,15 +9,17 @@
 //! ```
 //!
 //! Two solvers implement [`QpSolver`]: [`ClarabelSolver`] (the maintained interior-point solver, the
-//! reference) and [`ActiveSetSolver`] (our dense Goldfarb-Idnani dual active-set solver with warm
-//! start and no allocation per solve, written because clarabel misses the 0.5 ms/tick budget; see the
-//! crate README for both figures).
+//! reference) and [`ActiveSetSolver`] (our dense Goldfarb-Idnani dual active-set solver, in
+//! range-space form, warm-started from the previous tick's active set, no allocation per solve;
+//! written because clarabel misses the 0.5 ms/tick budget; see the crate README for both figures).
+//! Both report their multipliers, so a solution can be checked against the KKT conditions
+//! ([`QpProblem::kkt_residuals`]).
 
 mod active_set;
 mod clarabel_adapter;
 mod export;
 
-pub use active_set::ActiveSetSolver;
+pub use active_set::{ActiveSetSolver, WarmStart};
 pub use clarabel_adapter::ClarabelSolver;
 pub use export::{read_recorded, write_recorded, RecordedQp, FORMAT_VERSION};
 
@@ -121,6 +123,58 @@ impl QpProblem {
     }
 }
 
+/// How far a primal-dual pair is from the KKT conditions of a [`QpProblem`] (each the largest
+/// absolute entry, in the units of its equation).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct KktResiduals {
+    /// Stationarity `|H x + g - A_eq^T y - C^T z|_inf`.
+    pub stationarity: f64,
+    /// Primal feasibility: largest constraint violation ([`QpProblem::max_violation`]).
+    pub primal: f64,
+    /// Dual feasibility: a multiplier of the wrong sign, or on an absent bound.
+    pub dual: f64,
+    /// Complementarity `|z_i| |c_i x - bound_i|` on the bound `z_i` belongs to.
+    pub complementarity: f64,
+}
+
+impl QpProblem {
+    /// KKT residuals of `x` with multipliers `y_eq` (one per equality) and `z_in` (one per row of
+    /// C; `z_i > 0` on an active lower bound, `z_i < 0` on an active upper bound), for the Lagrangian
+    /// `1/2 x^T H x + g^T x - y^T (A_eq x - b_eq) - z_l^T (C x - c_lower) + z_u^T (C x - c_upper)`
+    /// with `z = z_l - z_u` (Nocedal & Wright, *Numerical Optimization*, 2nd ed., eq. 16.37).
+    pub fn kkt_residuals(
+        &self,
+        x: &DVector<f64>,
+        y_eq: &DVector<f64>,
+        z_in: &DVector<f64>,
+    ) -> KktResiduals {
+        let grad = &self.h * x + &self.g - self.a_eq.tr_mul(y_eq) - self.c.tr_mul(z_in);
+        let cx = &self.c * x;
+        let (mut dual, mut comp) = (0.0f64, 0.0f64);
+        for i in 0..cx.len() {
+            let z = z_in[i];
+            let bound = if z > 0.0 {
+                self.c_lower[i]
+            } else {
+                self.c_upper[i]
+            };
+            if z != 0.0 {
+                if bound.is_finite() {
+                    comp = comp.max(z.abs() * (cx[i] - bound).abs());
+                } else {
+                    dual = dual.max(z.abs());
+                }
+            }
+        }
+        KktResiduals {
+            stationarity: grad.amax(),
+            primal: self.max_violation(x),
+            dual,
+            complementarity: comp,
+        }
+    }
+}
+
 /// A QP solver.
 pub trait QpSolver {
     /// Short name for reports (`active-set`, `clarabel`).
@@ -132,4 +186,4 @@ pub trait QpSolver {
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

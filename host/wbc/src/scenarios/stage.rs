@@ -6,7 +6,7 @@ use crate::balance::{
 };
 use crate::controller::{ControllerConfig, ExternalWrench, Foot, WholeBodyController};
 use crate::model::{FrameId, Model};
-use crate::qp::{ClarabelSolver, RecordedQp};
+use crate::qp::{ActiveSetSolver, ClarabelSolver, RecordedQp};
 use crate::sim::Simulator;
 use crate::WbcError;
 use nalgebra::{Vector2, Vector3};
@@ -25,6 +25,9 @@ pub struct RunOptions {
     pub record_qp_every: Option<usize>,
     /// Solve with clarabel instead of the active-set solver.
     pub use_clarabel: bool,
+    /// Solve every tick of the active-set solver from a cold start instead of warm-starting it
+    /// from the previous tick's active set (for the benchmark's comparison; same solutions).
+    pub qp_cold_start: bool,
     /// Balance thresholds.
     pub policy: BalancePolicy,
     /// Scale every phase duration by this (1 = the scenario's own timing; tests use less).
@@ -37,6 +40,7 @@ impl Default for RunOptions {
             dt_s: 1e-3,
             record_qp_every: None,
             use_clarabel: false,
+            qp_cold_start: false,
             policy: BalancePolicy::default(),
             time_scale: 1.0,
         }
@@ -204,6 +208,10 @@ impl Stage {
             WholeBodyController::new(model.clone(), feet.clone(), hand, &q0, config)?;
         if options.use_clarabel {
             controller.set_solver(Box::new(ClarabelSolver::default()));
+        } else if options.qp_cold_start {
+            let mut cold = ActiveSetSolver::new();
+            cold.warm_start = false;
+            controller.set_solver(Box::new(cold));
         }
         let frames: Vec<FrameId> = feet.iter().map(|f| f.frame).collect();
         let sim = Simulator::new(model.clone(), q0, &frames, options.dt_s)?;

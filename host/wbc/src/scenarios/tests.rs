@@ -236,7 +236,10 @@ fn bad_scenario_parameters_are_named_errors() {
     );
 }
 
-/// The QPs the controller really solves, recorded from a run, give the same solution with clarabel.
+/// The QPs the controller really solves, recorded from the scrape and the squat and pick, give the
+/// same solution with the warm-started solver (fed the recorded sequence, so each guess is the
+/// active set of a problem 10 ticks older), the cold-started one and clarabel, and satisfy the KKT
+/// conditions. The squat and pick has active inequalities (joint and contact-force bounds).
 #[test]
 fn recorded_controller_qps_agree_with_clarabel() {
     let model = Model::humanoid().unwrap();
@@ -244,32 +247,59 @@ fn recorded_controller_qps_agree_with_clarabel() {
         record_qp_every: Some(10),
         ..quick()
     };
-    let r = scrape::run(&model, &scrape::ScrapeOptions::default(), &run, &mut |_| {}).unwrap();
-    assert!(r.qps.len() > 100);
-    assert_eq!(r.qps[0].problem.n(), 70);
-    let (mut gi, mut cl) = (ActiveSetSolver::new(), ClarabelSolver::default());
-    let (mut xa, mut xc) = (nalgebra::DVector::zeros(0), nalgebra::DVector::zeros(0));
-    for q in &r.qps {
-        let p = &q.problem;
-        gi.solve(p, &mut xa).unwrap();
-        cl.solve(p, &mut xc).unwrap();
-        let (fa, fc) = (p.objective(&xa), p.objective(&xc));
-        assert!(
-            (fa - fc).abs() <= 1e-6 * (1.0 + fc.abs()),
-            "tick {}: {fa} vs {fc}",
-            q.tick
+    let scrape = scrape::run(&model, &scrape::ScrapeOptions::default(), &run, &mut |_| {}).unwrap();
+    let pick = pick::run(&model, &pick::PickOptions::default(), &run, &mut |_| {}).unwrap();
+    assert!(scrape.qps.len() > 100);
+    assert_eq!(scrape.qps[0].problem.n(), 70);
+    let mut active_ticks = 0;
+    for r in [&scrape, &pick] {
+        let (mut warm, mut cold, mut cl) = (
+            ActiveSetSolver::new(),
+            ActiveSetSolver::new(),
+            ClarabelSolver::default(),
         );
-        assert!(p.max_violation(&xa) < 1e-6, "tick {}", q.tick);
-        let vdot_diff = (xa.rows(0, 38) - xc.rows(0, 38)).amax();
-        assert!(
-            vdot_diff < 1e-3 * (1.0 + xc.rows(0, 38).amax()),
-            "tick {}: accelerations differ by {vdot_diff}",
-            q.tick
+        cold.warm_start = false;
+        let (mut xw, mut xa, mut xc) = (
+            nalgebra::DVector::zeros(0),
+            nalgebra::DVector::zeros(0),
+            nalgebra::DVector::zeros(0),
         );
-        assert!(
-            (&xa - &q.x).amax() < 1e-9,
-            "tick {}: re-solve differs from the recorded solution",
-            q.tick
-        );
+        for q in &r.qps {
+            let p = &q.problem;
+            let what = format!("{} tick {}", q.scenario, q.tick);
+            warm.solve(p, &mut xw).unwrap();
+            cold.solve(p, &mut xa).unwrap();
+            cl.solve(p, &mut xc).unwrap();
+            let (fa, fc) = (p.objective(&xw), p.objective(&xc));
+            assert!(
+                (fa - fc).abs() <= 1e-6 * (1.0 + fc.abs()),
+                "{what}: {fa} vs {fc}"
+            );
+            assert!(p.max_violation(&xw) < 1e-6, "{what}");
+            let vdot_diff = (xw.rows(0, 38) - xc.rows(0, 38)).amax();
+            assert!(
+                vdot_diff < 1e-3 * (1.0 + xc.rows(0, 38).amax()),
+                "{what}: accelerations differ by {vdot_diff}"
+            );
+            crate::qp::tests::assert_kkt(p, &warm, &xw, &cl, &xc, &what);
+            crate::qp::tests::assert_kkt(p, &cold, &xa, &cl, &xc, &what);
+            // Warm and cold: the same point (the contact forces too, which the 1e-6
+            // regularisation leaves nearly free), and the same as the controller's.
+            assert!(
+                (&xw - &xa).amax() < 1e-8 * (1.0 + xa.amax()),
+                "{what}: warm and cold differ by {}",
+                (&xw - &xa).amax()
+            );
+            assert!(
+                (&xa - &q.x).amax() < 1e-8 * (1.0 + xa.amax()),
+                "{what}: re-solve differs from the recorded solution by {}",
+                (&xa - &q.x).amax()
+            );
+            active_ticks += usize::from(cold.active_inequalities().next().is_some());
+        }
     }
+    assert!(
+        active_ticks > 20,
+        "{active_ticks} recorded problems with active inequalities"
+    );
 }
