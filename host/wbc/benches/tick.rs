@@ -2,9 +2,13 @@
 //! median, p99, p99.9 and worst, with the split, next to the anchors (the paper's 200 Hz = 5 ms per
 //! tick, and TSID's 0.2-0.4 ms for a 60-variable QP) and the project's target of 0.5 ms (1 kHz).
 //! Each scenario runs twice in the same process, the active-set solver warm-started from the
-//! previous tick's active set (the controller's default) and cold-started, for the ratio; then the
-//! solve alone on recorded problems against clarabel. The load average is printed before and after
-//! (the machine is shared: the tail includes other processes' scheduling).
+//! previous tick's active set (the controller's default) and cold-started, for the ratio. The tail
+//! of those runs includes the time other processes (and, on a virtual machine, the host: `st` in
+//! `vmstat`) take the core, so the solve is also replayed on every tick of shorter runs (the
+//! scenario time-scaled by 0.2, so faster motions and more active-set changes): each problem solved
+//! warm (from the solver state the previous tick left) and cold, the fastest of 5 each, which
+//! leaves the solver's own cost. Last, the solve alone on recorded problems against clarabel. The
+//! load average is printed before and after.
 //!
 //! `cargo bench -p humanoid-wbc --bench tick` (add `-- --quick` for a fifth of the scenario time).
 
@@ -106,6 +110,52 @@ fn compare(warm: &Figures, cold: &Figures) {
     }
 }
 
+/// Replays every recorded problem of `r` (recorded every tick) warm, from the solver state the
+/// previous tick left, and cold; the fastest of `reps` each (s).
+fn replay(r: &ScenarioReport, reps: usize) -> Figures {
+    let mut state = ActiveSetSolver::new();
+    let mut x = DVector::zeros(0);
+    let (mut warm, mut cold) = (Vec::new(), Vec::new());
+    for q in &r.qps {
+        let (mut bw, mut bc) = (f64::INFINITY, f64::INFINITY);
+        for _ in 0..reps {
+            for warm_start in [true, false] {
+                let mut s = state.clone();
+                s.warm_start = warm_start;
+                let t0 = Instant::now();
+                s.solve(&q.problem, &mut x)
+                    .expect("recorded problem solves");
+                let t = t0.elapsed().as_secs_f64();
+                if warm_start {
+                    bw = bw.min(t);
+                } else {
+                    bc = bc.min(t);
+                }
+            }
+        }
+        state
+            .solve(&q.problem, &mut x)
+            .expect("recorded problem solves");
+        warm.push(bw);
+        cold.push(bc);
+    }
+    let (warm, cold) = (sorted(warm.into_iter()), sorted(cold.into_iter()));
+    let ms = |s: f64| s * 1e3;
+    for (what, v) in [("warm", &warm), ("cold", &cold)] {
+        println!(
+            "  solve {what}: median {:.3} ms, p99 {:.3} ms, p99.9 {:.3} ms, worst {:.3} ms",
+            ms(quantile(v, 0.5)),
+            ms(quantile(v, 0.99)),
+            ms(quantile(v, 0.999)),
+            ms(*v.last().unwrap_or(&0.0)),
+        );
+    }
+    Figures {
+        total: cold,
+        solve: warm,
+    }
+}
+
 fn solve_times(r: &ScenarioReport, solver: &mut dyn QpSolver) -> Vec<f64> {
     let mut x = DVector::zeros(0);
     sorted(r.qps.iter().map(|q| {
@@ -152,6 +202,35 @@ fn main() {
         &pick::run(&model, &pick_opts, &cold, &mut |_| {}).expect("pick"),
     );
     compare(&w, &c);
+    let every_tick = RunOptions {
+        time_scale: 0.2,
+        record_qp_every: Some(1),
+        ..RunOptions::default()
+    };
+    for (label, r) in [
+        (
+            "scrape 20 N",
+            scrape::run(&model, &scrape_opts, &every_tick, &mut |_| {}).expect("scrape"),
+        ),
+        (
+            "squat and pick",
+            pick::run(&model, &pick_opts, &every_tick, &mut |_| {}).expect("pick"),
+        ),
+    ] {
+        println!(
+            "replay, {label} at 0.2 x the time, {} consecutive ticks, fastest of 5 per problem:",
+            r.qps.len()
+        );
+        let f = replay(&r, 5);
+        let (w, c) = (&f.solve, &f.total);
+        println!(
+            "  cold / warm: median {:.2}x, p99 {:.2}x, p99.9 {:.2}x, worst {:.2}x",
+            quantile(c, 0.5) / quantile(w, 0.5),
+            quantile(c, 0.99) / quantile(w, 0.99),
+            quantile(c, 0.999) / quantile(w, 0.999),
+            c.last().unwrap_or(&0.0) / w.last().unwrap_or(&1.0),
+        );
+    }
     // The same recorded problems, solve only: clarabel against the active-set solver (cold: the
     // problems are 50 ticks apart, so a warm start would carry no advantage anyway).
     let mut gi = ActiveSetSolver::new();

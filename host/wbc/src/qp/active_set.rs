@@ -732,14 +732,13 @@ impl ActiveSetSolver {
                 }
                 self.u[iq] += t;
                 if t2.is_finite() && t2 <= t1 {
-                    let pending = self.u[iq];
+                    // (the pending multiplier u[iq] becomes the new constraint's)
                     if !self.push_active(c, DEPENDENT_REL) {
                         return Err(fail(format!(
                             "degenerate: inequality {} is dependent on the active set",
                             c - self.m_eq
                         )));
                     }
-                    self.u[iq] = pending;
                     continue 'outer;
                 }
                 if let Some(pos) = leave {
