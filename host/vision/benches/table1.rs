@@ -62,6 +62,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         belt.len()
     );
     println!(
+        "E-step SIMD path: {} (BELT_VISION_SIMD=baseline forces the baseline)",
+        belt_vision::cpd::SimdPath::detect().name()
+    );
+    println!(
         "\n{:<8} {:<12} {:>4} {:>10} {:>10} {:>10} {:>8} {:>10}",
         "model", "solver", "it", "min ms", "median ms", "Table I", "ratio", "2-way mm"
     );

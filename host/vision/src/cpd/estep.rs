@@ -1,6 +1,15 @@
 //! The E-step of non-rigid CPD and the truncation of its Gaussian (the bound is stated and tested here).
+//!
+//! Two implementations of the same arithmetic, chosen at run time by [`SimdPath`]: the portable one on
+//! `wide`'s f64x4 (SSE2 on the x86-64 baseline this crate is built for, two 128-bit halves per vector),
+//! and on x86 CPUs with AVX2 and FMA the one in [`avx2`] (256-bit vectors and fused multiply-adds).
 
 use wide::{f64x4, u64x4};
+
+use super::simd::SimdPath;
+
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+mod avx2;
 
 /// The Gaussian terms exp(-e) with e = (|x_n - t_m|^2 - min_k |x_n - t_k|^2) / 2 s2 above this are
 /// dropped (not computed).
@@ -66,7 +75,7 @@ pub(crate) struct Posterior {
     pub(crate) np: f64,
 }
 
-/// Model points per SIMD vector of the E-step's loops (also the unit of skipping).
+/// Model points per SIMD vector of the E-step's loops (also the unit of skipping), on both paths.
 const LANES: usize = 4;
 /// Coordinate of the padding points that fill the last vector: so far away that their terms are dropped
 /// (their squared distances, about 3e300, stay finite).
@@ -82,19 +91,12 @@ pub(crate) struct Scratch {
     active: Vec<usize>,
     k: Vec<f64x4>,
     acc: Vec<[f64x4; 4]>,
+    /// The same buffers for the AVX2 path.
+    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+    v3: avx2::Scratch,
 }
 
-/// E-step (Myronenko and Song 2010, the E-step of their non-rigid algorithm; c as in REFERENCE.md):
-/// P_mn = exp(-|x_n - t_m|^2 / 2 s2) / (sum_k exp(-|x_n - t_k|^2 / 2 s2) + c),
-/// c = (2 pi s2)^(3/2) w / (1 - w) M / N, accumulated into P1, Pt1, P X and N_P in one pass over the data
-/// (no M x N matrix). Data `x` (N points) and model `t` (M points) in one frame, metres; s2 in m^2.
-///
-/// Per data point, over the model in SIMD vectors of `LANES` points (`wide`, which picks the widest
-/// instructions the build targets): the squared distances and their minimum d2_min; then, for the vectors
-/// that hold a term within [`EXP_CUTOFF`] of the largest, the terms exp(-(d2 - d2_min) / 2 s2) with the
-/// dropped ones set to 0 (the error bound is stated at [`EXP_CUTOFF`]); vectors with none are skipped,
-/// exponential and all; the outlier term c exp(d2_min / 2 s2) on the same scale. A point whose outlier
-/// term overflows is an outlier to the whole model (each of its P_mn < 1 / f64::MAX) and is skipped.
+/// [`e_step_with`] on the path of [`SimdPath::detect`].
 pub(crate) fn e_step(
     x: &[[f64; 3]],
     t: &Soa,
@@ -103,8 +105,54 @@ pub(crate) fn e_step(
     post: &mut Posterior,
     s: &mut Scratch,
 ) {
+    e_step_with(SimdPath::detect(), x, t, sigma2, w, post, s);
+}
+
+/// E-step (Myronenko and Song 2010, the E-step of their non-rigid algorithm; c as in REFERENCE.md):
+/// P_mn = exp(-|x_n - t_m|^2 / 2 s2) / (sum_k exp(-|x_n - t_k|^2 / 2 s2) + c),
+/// c = (2 pi s2)^(3/2) w / (1 - w) M / N, accumulated into P1, Pt1, P X and N_P in one pass over the data
+/// (no M x N matrix). Data `x` (N points) and model `t` (M points) in one frame, metres; s2 in m^2.
+///
+/// Per data point, over the model in SIMD vectors of `LANES` points (on `path`; an unavailable
+/// [`SimdPath::Avx2Fma`] falls back to the baseline): the squared distances and their minimum d2_min;
+/// then, for the vectors that hold a term within [`EXP_CUTOFF`] of the largest, the terms
+/// exp(-(d2 - d2_min) / 2 s2) with the dropped ones set to 0 (the error bound is stated at [`EXP_CUTOFF`]); vectors with none are skipped,
+/// exponential and all; the outlier term c exp(d2_min / 2 s2) on the same scale. A point whose outlier
+/// term overflows is an outlier to the whole model (each of its P_mn < 1 / f64::MAX) and is skipped.
+///
+/// The two paths compute the same squared distances bit for bit (the same operations, no contraction),
+/// hence drop the same terms; they differ in the last bits of the kept terms (FMA in exp and in the
+/// accumulations), which the tests bound.
+pub(crate) fn e_step_with(
+    path: SimdPath,
+    x: &[[f64; 3]],
+    t: &Soa,
+    sigma2: f64,
+    w: f64,
+    post: &mut Posterior,
+    s: &mut Scratch,
+) {
+    match path {
+        #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+        SimdPath::Avx2Fma => match pulp::x86::V3::try_new() {
+            Some(simd) => avx2::e_step(simd, x, t, sigma2, w, post, &mut s.v3),
+            None => e_step_baseline(x, t, sigma2, w, post, s),
+        },
+        _ => e_step_baseline(x, t, sigma2, w, post, s),
+    }
+}
+
+/// The E-step of [`e_step_with`] on `wide`'s f64x4 (SSE2 on the x86-64 baseline).
+fn e_step_baseline(
+    x: &[[f64; 3]],
+    t: &Soa,
+    sigma2: f64,
+    w: f64,
+    post: &mut Posterior,
+    s: &mut Scratch,
+) {
     let (m, n) = (t.len(), x.len());
-    let c = (2.0 * std::f64::consts::PI * sigma2).powf(1.5) * w / (1.0 - w) * m as f64 / n as f64;
+    let c = outlier_constant(sigma2, w, m, n);
     let inv_2s2 = 1.0 / (2.0 * sigma2);
     let vectors = m.div_ceil(LANES);
     s.t.clear();
@@ -175,8 +223,13 @@ pub(crate) fn e_step(
     }
 }
 
+/// The outlier constant c = (2 pi s2)^(3/2) w / (1 - w) M / N of the E-step (s2 in m^2).
+fn outlier_constant(sigma2: f64, w: f64, m: usize, n: usize) -> f64 {
+    (2.0 * std::f64::consts::PI * sigma2).powf(1.5) * w / (1.0 - w) * m as f64 / n as f64
+}
+
 /// exp(-e) lane by lane for e in [0, 708], to within 2 ulp of `f64::exp` (checked in the tests), in SIMD
-/// arithmetic only. Written here because of a measurement: `f64::exp` is a libm call per lane (53
+/// arithmetic only (the AVX2 path has the same function with fused multiply-adds). Written here because of a measurement: `f64::exp` is a libm call per lane (53
 /// instructions under callgrind), and `wide`'s `f64x4::exp`, which handles every special case, costs 96
 /// instructions per lane on the x86-64 baseline (SSE2) this crate is built for; this one costs 25.
 ///
@@ -220,6 +273,7 @@ fn exp_neg(e: f64x4) -> f64x4 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
 
     /// The truncated E-step against the exact one (every term, libm exp, the M x N matrix) on a
     /// problem where many terms are dropped: P1 within N (M - 1) e^-20, Pt1 within M (M - 1) e^-20,
@@ -242,9 +296,22 @@ mod tests {
         let (sigma2, w) = (4e-4, 0.1);
         let mut t = Soa::default();
         t.assign(t_pts.iter().copied());
-        let mut post = Posterior::default();
-        let mut scratch = Scratch::default();
-        e_step(&x, &t, sigma2, w, &mut post, &mut scratch);
+        for path in SimdPath::test_paths() {
+            let mut post = Posterior::default();
+            e_step_with(path, &x, &t, sigma2, w, &mut post, &mut Scratch::default());
+            check_against_exact(&x, &t_pts, sigma2, w, &post);
+        }
+    }
+
+    /// The bounds of [`truncation_stays_within_its_stated_bound`] for one E-step's output.
+    fn check_against_exact(
+        x: &[[f64; 3]],
+        t_pts: &[[f64; 3]],
+        sigma2: f64,
+        w: f64,
+        post: &Posterior,
+    ) {
+        let (m, n) = (t_pts.len(), x.len());
         // Exact.
         let c =
             (2.0 * std::f64::consts::PI * sigma2).powf(1.5) * w / (1.0 - w) * m as f64 / n as f64;
@@ -289,20 +356,138 @@ mod tests {
         );
     }
 
+    /// exp(-e) of `path` on four lanes.
+    fn exp_neg_on(path: SimdPath, lanes: [f64; 4]) -> [f64; 4] {
+        match path {
+            #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+            SimdPath::Avx2Fma => {
+                let simd = pulp::x86::V3::try_new().expect("the caller checked is_available");
+                let [a, b, c, d] = lanes;
+                let r = simd.vectorize(|| avx2::exp_neg(simd, pulp::f64x4(a, b, c, d)));
+                [r.0, r.1, r.2, r.3]
+            }
+            _ => exp_neg(f64x4::new(lanes)).to_array(),
+        }
+    }
+
     #[test]
     fn exp_neg_is_within_two_ulp_of_libm() {
-        let mut worst = 0.0f64;
-        for i in 0..=200_000 {
-            let e = f64::from(i) * 1e-4 + f64::from(i % 7) * 1.3e-9;
-            let lanes = [e, e * 0.5, e * 3.0, e * 35.0];
-            let got = exp_neg(f64x4::new(lanes)).to_array();
-            for (g, want) in got.into_iter().zip(lanes.map(|v| (-v).exp())) {
-                worst = worst.max(((g - want) / want).abs());
+        for path in SimdPath::test_paths() {
+            let mut worst = 0.0f64;
+            for i in 0..=200_000 {
+                let e = f64::from(i) * 1e-4 + f64::from(i % 7) * 1.3e-9;
+                let lanes = [e, e * 0.5, e * 3.0, e * 35.0];
+                let got = exp_neg_on(path, lanes);
+                for (g, want) in got.into_iter().zip(lanes.map(|v| (-v).exp())) {
+                    worst = worst.max(((g - want) / want).abs());
+                }
+            }
+            assert!(
+                worst <= 2.0 * f64::EPSILON,
+                "{path:?}: worst relative error {worst:e}"
+            );
+        }
+    }
+
+    /// Runs every available path on one problem: (path, posterior) pairs.
+    fn on_every_path(x: &[[f64; 3]], t: &Soa, sigma2: f64, w: f64) -> Vec<(SimdPath, Posterior)> {
+        SimdPath::test_paths()
+            .into_iter()
+            .map(|path| {
+                let mut post = Posterior::default();
+                e_step_with(path, x, t, sigma2, w, &mut post, &mut Scratch::default());
+                (path, post)
+            })
+            .collect()
+    }
+
+    proptest! {
+        /// The AVX2 path against the baseline on random problems (M not a multiple of the 4 lanes, so
+        /// that padding lanes occur; s2 from "every term dropped but the nearest" to "none dropped";
+        /// points spread along x, y and z so that a swapped coordinate or lane shows). Both drop the
+        /// same terms (bit-identical squared distances) and differ only in rounding: each P1_m and
+        /// Pt1_n, sums of positive terms, within 1e-13 relative; each P X_m (signed) within
+        /// 1e-13 P1_m max |x|; N_P within 1e-13 relative.
+        #[test]
+        fn avx2_and_baseline_paths_agree(
+            m in 1usize..130,
+            n in 1usize..200,
+            seed in proptest::collection::vec(-1.0..1.0f64, 64),
+            log_s2 in -10.0..0.0f64,
+            w in 0.0..0.5f64,
+        ) {
+            // Quasi-random points from the seed: x spread over 0.6 m, y 0.2 m, z 0.1 m, offset apart.
+            let pt = |i: usize, k: f64| {
+                let s = |j: usize| seed[(i * 3 + j) % seed.len()] + k * (i as f64 * 0.618).fract();
+                [0.3 * s(0) + 0.05, 0.1 * s(1) - 0.02, 0.05 * s(2) + 0.01]
+            };
+            let x: Vec<[f64; 3]> = (0..n).map(|i| pt(i + 7, 0.5)).collect();
+            let mut t = Soa::default();
+            t.assign((0..m).map(|i| pt(i, 0.3)));
+            let sigma2 = 10f64.powf(log_s2);
+            let runs = on_every_path(&x, &t, sigma2, w);
+            let (_, base) = runs.last().expect("the baseline always runs");
+            let x_max = x.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
+            let close = |a: f64, b: f64, scale: f64| (a - b).abs() <= 1e-13 * scale + 1e-300;
+            for (path, post) in &runs {
+                for (i, (a, b)) in post.p1.iter().zip(&base.p1).enumerate() {
+                    prop_assert!(close(*a, *b, b.abs()), "{:?} P1[{}] {} vs {}", path, i, a, b);
+                    for d in 0..3 {
+                        let (pa, pb) = (post.px.c[d][i], base.px.c[d][i]);
+                        prop_assert!(close(pa, pb, b * x_max), "{:?} PX[{}][{}] {} vs {}", path, i, d, pa, pb);
+                    }
+                }
+                for (j, (a, b)) in post.pt1.iter().zip(&base.pt1).enumerate() {
+                    prop_assert!(close(*a, *b, b.abs()), "{:?} Pt1[{}] {} vs {}", path, j, a, b);
+                }
+                prop_assert!(close(post.np, base.np, base.np), "{:?} N_P {} vs {}", path, post.np, base.np);
+                prop_assert_eq!(post.p1.len(), m);
+                prop_assert_eq!(post.pt1.len(), n);
             }
         }
-        assert!(
-            worst <= 2.0 * f64::EPSILON,
-            "worst relative error {worst:e}"
-        );
+    }
+
+    /// The two paths on the paper's problem size (120 model points, 400 data), where the loops run many
+    /// vectors and skip some: the same agreement as [`avx2_and_baseline_paths_agree`], and the result
+    /// is not trivial (terms were dropped and kept).
+    #[test]
+    fn paths_agree_on_a_belt_sized_problem() {
+        let grid = |i: usize, rows: usize, l: f64, wd: f64| {
+            let (r, c) = (i % rows, i / rows);
+            [
+                l * (r as f64 / (rows - 1) as f64 - 0.5),
+                wd * (c as f64 / 5.0 - 0.5),
+                0.0,
+            ]
+        };
+        let mut t = Soa::default();
+        t.assign((0..120).map(|i| grid(i, 20, 1.04, 0.31)));
+        let x: Vec<[f64; 3]> = (0..400)
+            .map(|j| {
+                let [a, b, _] = grid(j, 40, 1.0, 0.3);
+                [a + 0.01, b - 0.004, 0.03 * (3.0 * a).sin()]
+            })
+            .collect();
+        let runs = on_every_path(&x, &t, 1e-3, 0.1);
+        let (_, base) = runs.last().expect("the baseline always runs");
+        assert!(base.np > 100.0 && base.np < 400.0, "N_P {}", base.np);
+        for (path, post) in &runs {
+            for (a, b) in post
+                .p1
+                .iter()
+                .zip(&base.p1)
+                .chain(post.pt1.iter().zip(&base.pt1))
+            {
+                assert!((a - b).abs() <= 1e-13 * b.abs(), "{path:?}: {a} vs {b}");
+            }
+            for d in 0..3 {
+                for (i, (a, b)) in post.px.c[d].iter().zip(&base.px.c[d]).enumerate() {
+                    assert!(
+                        (a - b).abs() <= 1e-13 * base.p1[i],
+                        "{path:?}: PX {a} vs {b}"
+                    );
+                }
+            }
+        }
     }
 }

@@ -8,7 +8,10 @@
 
 use nalgebra::{DMatrixView, DMatrixViewMut};
 
+use super::simd::{vectorized, SimdPath};
+
 /// sum_i a_i b_i over the common length, with four partial sums.
+#[inline(always)]
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
@@ -28,6 +31,7 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// y <- y + alpha x over the common length.
+#[inline(always)]
 pub(crate) fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
     for (yi, xi) in y.iter_mut().zip(x) {
         *yi += alpha * xi;
@@ -40,13 +44,28 @@ const BLOCK: usize = 16;
 /// Cholesky factorisation A = L L^T of a symmetric positive-definite n x n matrix, blocked right-looking:
 /// for each block of `BLOCK` columns, the panel (the block's columns, from the diagonal down) is factored
 /// column by column (L_jj = sqrt(a_jj), L_ij = a_ij / L_jj after the updates a_ij -= L_il L_jl from the
-/// block's earlier columns l), then the trailing matrix is updated, A22 -= L21 L21^T, by one matrix product
-/// (nalgebra's `gemm`, which hands it to `matrixmultiply` and its run-time-selected SIMD kernels).
+/// block's earlier columns l), then the lower triangle of the trailing matrix is updated, A22 -= L21 L21^T,
+/// by one matrix product per block of trailing columns (nalgebra's `gemm`, which hands it to
+/// `matrixmultiply` and its run-time-selected SIMD kernels): about half the work of the full A22 update.
 ///
 /// `a` is column-major (for a symmetric matrix, also row-major); its lower triangle is overwritten by L
 /// (the upper triangle is left undefined). Returns `false`, with `a` partly overwritten, when a pivot is
 /// not positive (A is not positive definite to working precision).
-pub(crate) fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
+///
+/// Compiled for `path` ([`vectorized`]; plain loops, so bit-identical on every path). Not inlined, so
+/// that callgrind can count it (`--toggle-collect='*cholesky_in_place*'`).
+#[inline(never)]
+pub(crate) fn cholesky_in_place(path: SimdPath, a: &mut [f64], n: usize) -> bool {
+    vectorized(
+        path,
+        #[inline(always)]
+        || cholesky_lower(a, n),
+    )
+}
+
+/// The arithmetic of [`cholesky_in_place`].
+#[inline(always)]
+fn cholesky_lower(a: &mut [f64], n: usize) -> bool {
     debug_assert_eq!(a.len(), n * n);
     for k0 in (0..n).step_by(BLOCK) {
         let k1 = (k0 + BLOCK).min(n);
@@ -66,14 +85,21 @@ pub(crate) fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
             col_j[j] = d;
             col_j[j + 1..].iter_mut().for_each(|v| *v /= d);
         }
-        let h = n - k1;
-        if h > 0 {
-            // L21 (rows k1.., the block's columns) and the trailing A22 (rows and columns k1..).
-            let l21 = DMatrixView::from_slice_with_strides(&panel[k1..], h, k1 - k0, 1, n);
-            let l21t = DMatrixView::from_slice_with_strides(&panel[k1..], k1 - k0, h, n, 1);
-            let mut a22 =
-                DMatrixViewMut::from_slice_with_strides_mut(&mut trailing[k1..], h, h, 1, n);
-            a22.gemm(-1.0, &l21, &l21t, 1.0);
+        // A22 -= L21 L21^T on the lower triangle only (the upper one is never read): for each block of
+        // `BLOCK` trailing columns jb..je, rows jb.. of those columns -= L[jb.., block] L[jb..je, block]^T.
+        let kb = k1 - k0;
+        for jb in (k1..n).step_by(BLOCK) {
+            let w = (jb + BLOCK).min(n) - jb;
+            let lower = DMatrixView::from_slice_with_strides(&panel[jb..], n - jb, kb, 1, n);
+            let right = DMatrixView::from_slice_with_strides(&panel[jb..], kb, w, n, 1);
+            let mut a = DMatrixViewMut::from_slice_with_strides_mut(
+                &mut trailing[(jb - k1) * n + jb..],
+                n - jb,
+                w,
+                1,
+                n,
+            );
+            a.gemm(-1.0, &lower, &right, 1.0);
         }
     }
     true
@@ -82,6 +108,7 @@ pub(crate) fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
 /// Solves L L^T z = b in place (`b` becomes z) with the column-major factor of [`cholesky_in_place`]:
 /// forward substitution L y = b by column updates, then back substitution L^T z = y by column dot
 /// products (both read L by contiguous columns).
+#[inline(always)]
 pub(crate) fn cholesky_solve_in_place(l: &[f64], n: usize, b: &mut [f64]) {
     debug_assert!(l.len() == n * n && b.len() == n);
     for j in 0..n {
@@ -123,10 +150,12 @@ mod tests {
 
     #[test]
     fn an_indefinite_matrix_is_refused() {
-        let mut a = vec![1.0, 2.0, 2.0, 1.0];
-        assert!(!cholesky_in_place(&mut a, 2));
-        let mut nan = vec![f64::NAN];
-        assert!(!cholesky_in_place(&mut nan, 1));
+        for path in SimdPath::test_paths() {
+            let mut a = vec![1.0, 2.0, 2.0, 1.0];
+            assert!(!cholesky_in_place(path, &mut a, 2));
+            let mut nan = vec![f64::NAN];
+            assert!(!cholesky_in_place(path, &mut nan, 1));
+        }
     }
 
     proptest! {
@@ -137,7 +166,15 @@ mod tests {
                                                 rhs in proptest::collection::vec(-1.0..1.0f64, 70)) {
             let a = spd(n, &entries, 0.1);
             let mut flat = a.as_slice().to_vec();
-            prop_assert!(cholesky_in_place(&mut flat, n));
+            prop_assert!(cholesky_in_place(SimdPath::Baseline, &mut flat, n));
+            for path in SimdPath::test_paths() {
+                // Bit-identical on every path (the lower triangle, which is the factor).
+                let mut other = a.as_slice().to_vec();
+                prop_assert!(cholesky_in_place(path, &mut other, n));
+                for j in 0..n {
+                    prop_assert_eq!(&other[j * n + j..(j + 1) * n], &flat[j * n + j..(j + 1) * n]);
+                }
+            }
             let l = DMatrix::from_fn(n, n, |i, j| if j <= i { flat[i + j * n] } else { 0.0 });
             assert_relative_eq!(&l * l.transpose(), a, epsilon = 1e-10, max_relative = 1e-10);
             let reference = a.clone().cholesky().expect("SPD").l();

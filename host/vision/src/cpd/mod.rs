@@ -17,6 +17,7 @@ mod estep;
 mod kernel;
 mod linalg;
 mod mstep;
+mod simd;
 
 use nalgebra::{Point3, Vector3};
 
@@ -24,6 +25,7 @@ use estep::{e_step, Posterior, Scratch, Soa};
 pub use kernel::{Kernel, Solver};
 use linalg::dot;
 use mstep::{m_step, MStepScratch};
+pub use simd::SimdPath;
 
 /// Errors of the registration.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

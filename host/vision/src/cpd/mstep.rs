@@ -2,6 +2,7 @@
 
 use super::estep::{Posterior, Soa};
 use super::linalg::{axpy, cholesky_in_place, cholesky_solve_in_place, dot};
+use super::simd::{vectorized, SimdPath};
 use super::{CpdError, Kernel};
 
 /// P1 below this is treated as a node that owns no data.
@@ -30,7 +31,54 @@ pub(crate) struct MStepScratch {
 /// reads lambda s2 w_m = 0); then G W = R - lambda s2 diag(P1)^-1 W. Low rank (G ~ Q Lambda Q^T): the Woodbury identity
 /// W = (1 / lambda s2) [R - diag(P1) Q (lambda s2 Lambda^-1 + Q^T diag(P1) Q)^-1 Q^T R],
 /// R = P X - diag(P1) Y, and G W ~ Q Lambda Q^T W.
+///
+/// Compiled for `path` ([`vectorized`]): plain loops, so the result is bit-identical on both paths (a
+/// test checks it); on AVX2 the loops of the factorisation and the solves run 256 bits wide.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn m_step_with(
+    path: SimdPath,
+    kernel: &Kernel,
+    y: &Soa,
+    post: &Posterior,
+    lambda_sigma2: f64,
+    iteration: usize,
+    s: &mut MStepScratch,
+    gw: &mut Soa,
+) -> Result<(), CpdError> {
+    vectorized(
+        path,
+        #[inline(always)]
+        || m_step_body(path, kernel, y, post, lambda_sigma2, iteration, s, gw),
+    )
+}
+
+/// [`m_step_with`] on the path of [`SimdPath::detect`].
 pub(crate) fn m_step(
+    kernel: &Kernel,
+    y: &Soa,
+    post: &Posterior,
+    lambda_sigma2: f64,
+    iteration: usize,
+    s: &mut MStepScratch,
+    gw: &mut Soa,
+) -> Result<(), CpdError> {
+    m_step_with(
+        SimdPath::detect(),
+        kernel,
+        y,
+        post,
+        lambda_sigma2,
+        iteration,
+        s,
+        gw,
+    )
+}
+
+/// The arithmetic of [`m_step_with`].
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn m_step_body(
+    path: SimdPath,
     kernel: &Kernel,
     y: &Soa,
     post: &Posterior,
@@ -63,7 +111,7 @@ pub(crate) fn m_step(
                     }
                 }
             }
-            if !cholesky_in_place(&mut s.a, m) {
+            if !cholesky_in_place(path, &mut s.a, m) {
                 return Err(CpdError::Singular { iteration });
             }
             // With R the right-hand side (in gw) and D = lambda s2 diag(P1)^-1, (G + D) W = R gives
@@ -99,7 +147,7 @@ pub(crate) fn m_step(
                 }
                 s.a[i * k + i] += lambda_sigma2 / lambda[i];
             }
-            if !cholesky_in_place(&mut s.a, k) {
+            if !cholesky_in_place(path, &mut s.a, k) {
                 return Err(CpdError::Singular { iteration });
             }
             for ((wd, zd), gwd) in s.w.c.iter_mut().zip(&mut s.small).zip(&mut gw.c) {

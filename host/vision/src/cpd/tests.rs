@@ -35,14 +35,25 @@ fn placed(model: &GridModel) -> Vec<Point3<f64>> {
         .collect()
 }
 
-/// The E-step of the workspace on plain vectors.
-fn posterior(x: &[Vector3<f64>], t: &[Vector3<f64>], s2: f64, w: f64) -> Posterior {
+/// The E-step of the workspace on plain vectors, on `path`.
+fn posterior_on(
+    path: SimdPath,
+    x: &[Vector3<f64>],
+    t: &[Vector3<f64>],
+    s2: f64,
+    w: f64,
+) -> Posterior {
     let xs: Vec<[f64; 3]> = x.iter().map(|v| (*v).into()).collect();
     let mut ts = Soa::default();
     ts.assign(t.iter().map(|v| (*v).into()));
     let mut post = Posterior::default();
-    e_step(&xs, &ts, s2, w, &mut post, &mut Scratch::default());
+    estep::e_step_with(path, &xs, &ts, s2, w, &mut post, &mut Scratch::default());
     post
+}
+
+/// [`posterior_on`] on the detected path.
+fn posterior(x: &[Vector3<f64>], t: &[Vector3<f64>], s2: f64, w: f64) -> Posterior {
+    posterior_on(SimdPath::detect(), x, t, s2, w)
 }
 
 fn px(post: &Posterior, m: usize) -> Vector3<f64> {
@@ -111,7 +122,13 @@ fn e_step_matches_the_full_posterior_matrix() {
         .map(|p| p.coords - Vector3::new(0.0, 0.0, 1.5))
         .collect();
     let (s2, w) = (0.004, 0.2);
-    let post = posterior(&x, &t, s2, w);
+    for path in SimdPath::test_paths() {
+        let post = posterior_on(path, &x, &t, s2, w);
+        check_full_posterior(&post, &x, &t, s2, w);
+    }
+}
+
+fn check_full_posterior(post: &Posterior, x: &[Vector3<f64>], t: &[Vector3<f64>], s2: f64, w: f64) {
     let c = (2.0 * std::f64::consts::PI * s2).powf(1.5) * w / (1.0 - w) * t.len() as f64
         / x.len() as f64;
     let mut p1 = vec![0.0; t.len()];
@@ -160,23 +177,51 @@ fn m_step_forms_solve_the_papers_system() {
     let gw_direct = &dense.g * a.lu().solve(&rhs).unwrap();
     let mut ys = Soa::default();
     ys.assign(y.iter().map(|v| (*v).into()));
-    let gw = |kernel: &Kernel| {
-        let mut out = Soa::default();
-        m_step(
-            kernel,
-            &ys,
-            &post,
-            ls2,
-            1,
-            &mut MStepScratch::default(),
-            &mut out,
-        )
-        .unwrap();
-        DMatrix::from_fn(m, 3, |i, d| out.c[d][i])
-    };
-    assert_relative_eq!(gw(&dense), gw_direct, epsilon = 1e-9);
     let full_rank = Kernel::new(&model.rest_points(), 0.25, Solver::LowRank { rank: m }).unwrap();
-    assert_relative_eq!(gw(&full_rank), gw_direct, epsilon = 1e-7);
+    for path in SimdPath::test_paths() {
+        let gw = |kernel: &Kernel| {
+            let out = gw_on(path, kernel, &ys, &post, ls2);
+            DMatrix::from_fn(m, 3, |i, d| out.c[d][i])
+        };
+        assert_relative_eq!(gw(&dense), gw_direct, epsilon = 1e-9);
+        assert_relative_eq!(gw(&full_rank), gw_direct, epsilon = 1e-7);
+    }
+}
+
+/// G W of the M-step on `path`.
+fn gw_on(path: SimdPath, kernel: &Kernel, y: &Soa, post: &Posterior, ls2: f64) -> Soa {
+    let mut out = Soa::default();
+    let mut scratch = MStepScratch::default();
+    mstep::m_step_with(path, kernel, y, post, ls2, 1, &mut scratch, &mut out).unwrap();
+    out
+}
+
+/// The M-step is the same plain arithmetic on every path (the compiler neither reorders nor fuses
+/// floating-point operations): bit-identical G W on the paper's 120-point model, where the blocked
+/// Cholesky runs several blocks, dense and low rank.
+#[test]
+fn m_step_is_bit_identical_on_every_path() {
+    let model = GridModel::paper_belt(20, 6).unwrap();
+    let y: Vec<_> = model.rest_points().iter().map(|p| p.coords).collect();
+    let x: Vec<_> = dense_surface(0.1, |s, t| s > -0.4 && t < 0.12)
+        .iter()
+        .map(|p| p.coords - Vector3::new(0.0, 0.0, 1.5))
+        .collect();
+    let post = posterior(&x, &y, 0.002, 0.1);
+    let mut ys = Soa::default();
+    ys.assign(y.iter().map(|v| (*v).into()));
+    for solver in [Solver::Dense, Solver::LowRank { rank: 11 }] {
+        let kernel = Kernel::new(&model.rest_points(), 0.25, solver).unwrap();
+        let runs: Vec<_> = SimdPath::test_paths()
+            .into_iter()
+            .map(|path| (path, gw_on(path, &kernel, &ys, &post, 0.004).c))
+            .collect();
+        let (_, base) = runs.last().unwrap();
+        assert!(base[2].iter().any(|v| v.abs() > 1e-4), "a non-trivial step");
+        for (path, gw) in &runs {
+            assert_eq!(gw, base, "{path:?}, {solver:?}");
+        }
+    }
 }
 
 #[test]
