@@ -1,7 +1,8 @@
 //! Speed against the paper's Table I (Intel i7 at 2.7 GHz: 30 points 170 ms, 60 points 480 ms, 120 points
 //! 1800 ms, about 400 belt points), one core. Prints our CPD time per model size and solver (dense and
 //! low-rank G) next to Table I with the ratio, the accuracy each reaches, the whole pipeline's time per
-//! 640 x 480 frame, and tracking with warm starts over a moving-belt sequence.
+//! 640 x 480 frame, and tracking with warm starts over a moving-belt sequence. The first lines say which SIMD
+//! path the E-step took (`BELT_VISION_SIMD=baseline` forces the SSE2 fallback).
 //! Run: `cargo bench -p belt-vision --bench table1`.
 //!
 //! The machine may be shared: each figure is the minimum over repeated runs (the least-disturbed run),

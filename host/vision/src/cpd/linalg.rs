@@ -1,10 +1,12 @@
 //! The few dense kernels the M-step needs, on flat row-major buffers that the iteration reuses.
 //!
 //! Written here rather than taken from nalgebra because of a measurement: for the 120 x 120 M-step system,
-//! `DMatrix::cholesky` costs 1.16 M instructions per factorisation (callgrind, `frame_profile cpd 20 6`), a
-//! quarter of a whole CPD iteration, and allocates; [`cholesky_in_place`] costs XXX M and allocates
-//! nothing. The dot products keep four partial sums so that the compiler can use SIMD lanes (it may not
-//! reorder one floating-point sum by itself).
+//! `DMatrix::cholesky` costs 1.16 M instructions per factorisation (callgrind, `frame_profile cpd 20 6`;
+//! then a quarter of a CPD iteration) and allocates; [`cholesky_in_place`] costs 0.40 M on the AVX2 path
+//! and 0.51 M on the SSE2 baseline (0.60 M before its trailing update kept to the lower triangle), and
+//! allocates nothing: 16.4 M inclusive over the workload's 41 factorisations (one per iteration), of
+//! which 10.6 M in `matrixmultiply`. The dot products keep four partial sums so that the compiler can use
+//! SIMD lanes (it may not reorder one floating-point sum by itself).
 
 use nalgebra::{DMatrixView, DMatrixViewMut};
 

@@ -13,7 +13,8 @@ use std::sync::OnceLock;
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum SimdPath {
-    /// 256-bit AVX2 vectors with FMA (x86 CPUs that have both, detected at run time).
+    /// 256-bit AVX2 vectors with FMA: x86 CPUs of the x86-64-v3 level (AVX2, FMA, BMI1/2, LZCNT, ...;
+    /// `pulp`'s `V3`), detected at run time.
     Avx2Fma,
     /// `wide`'s f64x4 as compiled for the build target: SSE2 on the x86-64 baseline.
     Baseline,
