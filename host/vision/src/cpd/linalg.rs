@@ -55,7 +55,8 @@ const BLOCK: usize = 16;
 /// not positive (A is not positive definite to working precision).
 ///
 /// Compiled for `path` ([`vectorized`]; plain loops, so bit-identical on every path). Not inlined, so
-/// that callgrind can count it (`--toggle-collect='*cholesky_in_place*'`).
+/// that callgrind shows its inclusive cost (`callgrind_annotate --inclusive=yes`; a `--toggle-collect`
+/// on its name miscounts, the closure inside matching too).
 #[inline(never)]
 pub(crate) fn cholesky_in_place(path: SimdPath, a: &mut [f64], n: usize) -> bool {
     vectorized(
