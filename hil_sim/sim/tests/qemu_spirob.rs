@@ -40,9 +40,12 @@ const CPI_BOUND: f64 = 2.0;
 
 const OBJECT_DIAMETER_M: f64 = 0.03;
 /// Image ticks per second of wall-clock time below which the grasp scenario is not tried (1 kHz is
-/// real time; at 700 the board's 100 Hz telemetry still comes every 14 ms, well inside the host's
-/// 50 ms rule).
-const MIN_TICK_RATE: f64 = 700.0;
+/// real time). Measured on the 2-core build VM: 500-530 ticks/s over the grasp when the machine is
+/// otherwise idle (the wake-ups of the QEMU/bridge chain are slowest then), 930-1000 with one other busy
+/// core, about 250 with two; the grasp passed at every rate from 500 up with the software board's
+/// stages. At 400 the board's 100 Hz telemetry still comes every 25 ms (the host's rule is 50 ms) and the
+/// host's 10 ms keep-alive is 4 ms of board time (the board's host timeout is 50 ms).
+const MIN_TICK_RATE: f64 = 400.0;
 
 fn elf() -> PathBuf {
     std::env::var_os("CELL_QEMU_SPIROB_ELF")
@@ -182,8 +185,8 @@ fn qemu_board_grasps_as_the_software_board_does() {
     // Real time is a precondition of the scenario (the host declares a board silent after 50 ms):
     // a machine whose QEMU runs the image far below 1 kHz cannot run this test (firmware/boards/README.md,
     // "Throughput"; `cargo run -p cell-sim --example qemu_rate` measures it); the cost test below
-    // does not need it. Between MIN_TICK_RATE and 1000 the image runs a little slower than real time,
-    // which the host tolerates (telemetry every 10 ticks, the 50 ms rule).
+    // does not need it. Between MIN_TICK_RATE and 1000 the image runs slower than real time, which the
+    // host tolerates (telemetry every 10 ticks, the 50 ms rule).
     std::thread::sleep(Duration::from_millis(500));
     let warm = qemu.mark();
     std::thread::sleep(Duration::from_millis(1000));
