@@ -8,12 +8,10 @@ use std::io::{Read, Write};
 use std::net::TcpStream;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// How often a blocked read looks at the stop flag.
 const POLL: Duration = Duration::from_millis(50);
-/// How long a polling reader polls after the last data before it blocks ([`SlcanSocket::spinning`]).
-const SPIN: Duration = Duration::from_millis(20);
 
 /// SLCAN on a socket; clones share the writer, so lines from two threads never interleave.
 pub(super) struct SlcanSocket {
@@ -21,7 +19,6 @@ pub(super) struct SlcanSocket {
     writer: Arc<Mutex<TcpStream>>,
     decoder: Decoder,
     bad_lines: u64,
-    spin: bool,
 }
 
 impl SlcanSocket {
@@ -32,20 +29,7 @@ impl SlcanSocket {
             reader: stream,
             decoder: Decoder::default(),
             bad_lines: 0,
-            spin: false,
         })
-    }
-
-    /// Reads without sleeping: `run` polls the socket, yielding the core between polls, for up to
-    /// [`SPIN`] after the last data before it blocks again. For the motor bus, where the image's next
-    /// command follows each answer within a millisecond: a blocked reader's wake-up (slowest on an idle
-    /// host, whose cores sit in deep idle states) is one of the hand-overs every tick waits for.
-    /// Measured on the 2-core VM (grasp test, image ticks per second of wall-clock time): blocking
-    /// 500-530 idle / 930-1000 with one other busy core; pure spinning 935 / 352; yielding 848-866 / 769.
-    pub(super) fn spinning(mut self) -> std::io::Result<SlcanSocket> {
-        self.reader.set_nonblocking(true)?;
-        self.spin = true;
-        Ok(self)
     }
 
     pub(super) fn try_clone(&self) -> std::io::Result<SlcanSocket> {
@@ -54,25 +38,14 @@ impl SlcanSocket {
             writer: self.writer.clone(),
             decoder: Decoder::default(),
             bad_lines: 0,
-            spin: false,
         })
     }
 
-    /// Writes all of `bytes`. The writer shares the reader's file description, which a spinning
-    /// reader makes non-blocking: a full send buffer is waited out here.
     fn write(&self, bytes: &[u8]) -> std::io::Result<()> {
-        let mut w = self.writer.lock().unwrap_or_else(|p| p.into_inner());
-        let mut rest = bytes;
-        while !rest.is_empty() {
-            match w.write(rest) {
-                Ok(0) => return Err(std::io::ErrorKind::WriteZero.into()),
-                Ok(n) => rest = &rest[n..],
-                Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => std::thread::yield_now(),
-                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
-                Err(e) => return Err(e),
-            }
-        }
-        Ok(())
+        self.writer
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .write_all(bytes)
     }
 
     /// Sends frames as SLCAN lines, in one write.
@@ -99,10 +72,6 @@ impl SlcanSocket {
         mut on_frame: impl FnMut(CanFrame, &SlcanSocket) -> Result<(), String>,
     ) -> Result<(), String> {
         let mut buf = [0u8; 4096];
-        // A polling reader: non-blocking while data came within SPIN, blocking (POLL timeout) after.
-        let mut last_data = Instant::now();
-        let mut blocking = !self.spin;
-        let io = |e: std::io::Error| e.to_string();
         while !stop.load(Ordering::SeqCst) {
             let n = match self.reader.read(&mut buf) {
                 Ok(0) => return Ok(()),
@@ -113,25 +82,10 @@ impl SlcanSocket {
                         std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
                     ) =>
                 {
-                    if !blocking {
-                        if last_data.elapsed() < SPIN {
-                            std::thread::yield_now();
-                        } else {
-                            self.reader.set_nonblocking(false).map_err(io)?;
-                            blocking = true;
-                        }
-                    }
-                    continue;
+                    continue
                 }
                 Err(e) => return Err(e.to_string()),
             };
-            if self.spin {
-                last_data = Instant::now();
-                if blocking {
-                    self.reader.set_nonblocking(true).map_err(io)?;
-                    blocking = false;
-                }
-            }
             for &b in &buf[..n] {
                 let reply: &[u8] = match self.decoder.push(b) {
                     None | Some(Ok(Line::Ok)) | Some(Ok(Line::Error)) => continue,

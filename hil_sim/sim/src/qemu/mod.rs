@@ -326,7 +326,7 @@ impl QemuSpirob {
                 .map_err(QemuError::Io)
         };
         let real_time = config.real_time;
-        let motor = SlcanSocket::new(motor)?.spinning()?;
+        let motor = SlcanSocket::new(motor)?;
         let cell = SlcanSocket::new(cell)?;
         let lane2 = SlcanSocket::new(lane2)?;
         let lane2_rx = lane2.try_clone()?;
