@@ -1,6 +1,6 @@
 //! The whole-body QP controller: one weighted QP per control tick over joint accelerations and
-//! contact forces (paper section IV-B; the formulation of Vaillant et al. [14] and the stabilizer
-//! tasks of Caron et al. [1]).
+//! contact forces (paper section IV-B; the formulation of Vaillant et al., paper ref. 14, and the
+//! stabilizer tasks of Caron et al., paper ref. 1).
 //!
 //! Variables `x = [v-dot (nv); lambda (16 per foot)]`: each foot carries four corner forces, each a
 //! non-negative combination of the four edges of a linearised friction cone (pyramid), so the foot

@@ -47,7 +47,7 @@ impl Configuration {
 
     /// q (+) v dt: the base moves along the SE(3) exponential of its body-frame twist
     /// (v_lin, w) dt, i.e. R <- R exp(w dt), p <- p + R V(w dt) v_lin dt with
-    /// V(phi) = 1 + (1 - cos t)/t^2 [phi]x + (t - sin t)/t^3 [phi]x^2, t = |phi| (Lynch & Park,
+    /// V(phi) = 1 + (1 - cos t)/t^2 \[phi\]x + (t - sin t)/t^3 \[phi\]x^2, t = |phi| (Lynch & Park,
     /// *Modern Robotics*, eq. 3.88); joints move by v[6..] dt.
     pub fn integrate(&mut self, v: &DVector<f64>, dt_s: f64) {
         let lin = Vector3::new(v[0], v[1], v[2]) * dt_s;

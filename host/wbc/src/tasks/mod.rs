@@ -1,4 +1,4 @@
-//! The controller's tasks (paper section IV-B, after the mc_rtc stabilizer of Caron et al. [1]):
+//! The controller's tasks (paper section IV-B, after the mc_rtc stabilizer of Caron et al. (paper ref. 1)):
 //! each one is a set of rows `A x ~ b` in the QP cost, weighted, with a stiffness and damping that
 //! turn a pose error into a desired acceleration `a* = a_ref + K_p e + K_d e-dot`.
 //!
