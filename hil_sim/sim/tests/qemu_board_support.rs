@@ -3,9 +3,11 @@
 
 use board_support::board::{leds, Board, CanPort, Leds, NoBus, NodeOnly};
 use board_support::can::{accepts, cell_filters, BitTiming, TimingError, ONE_MBIT_AT_45_MHZ};
+use board_support::config;
 use board_support::cost::{counts_to_insn, TickCost};
 use board_support::serial::{Serial, SlcanPort, TwoLanes};
 use board_support::slcan::{self, Decoder, Line, SlcanError, MAX_LINE};
+use cell_firmware::gripper::GripperBoard;
 use cell_firmware::io::TxFull;
 use cell_firmware::node::NodeConfig;
 use cell_protocol::frame::{CanFrame, CanId};
@@ -158,6 +160,7 @@ fn cost_line_round_trips() {
 struct Port {
     room: usize,
     sent: Vec<CanFrame>,
+    inbox: VecDeque<CanFrame>,
 }
 
 impl CanPort for Port {
@@ -170,8 +173,46 @@ impl CanPort for Port {
         Ok(())
     }
     fn try_recv(&mut self) -> Option<CanFrame> {
-        None
+        self.inbox.pop_front()
     }
+}
+
+#[test]
+fn gripper_image_logic_commands_its_motor_and_faults_when_it_goes_silent() {
+    use cell_protocol::gm6020::{Feedback, MotorId};
+    let mut b = Board::new(GripperBoard::new(config::gripper()));
+    let mut motor = Port {
+        room: 1000,
+        ..Port::default()
+    };
+    let mut cell = Port {
+        room: 1000,
+        ..Port::default()
+    };
+    let feedback = Feedback {
+        motor: MotorId::ONE,
+        angle: 1000,
+        speed_rpm: 0,
+        current_raw: 0,
+        temperature_c: 30,
+    }
+    .encode();
+    for ms in 0..100u64 {
+        motor.inbox.push_back(feedback);
+        b.receive(&mut motor, &mut cell, ms * 1000);
+        b.tick(ms * 1000);
+        b.flush(&mut motor, &mut cell);
+    }
+    // One current command (0x1FE, motors 1-4) per tick on the motor bus.
+    assert_eq!(motor.sent.len(), 100);
+    assert!(motor.sent.iter().all(|f| f.id() == CanId::Standard(0x1FE)));
+    assert_eq!(b.leds(100_000), leds(BoardState::Idle, 100_000));
+    // The motor goes silent: the safe state, shown on the LEDs.
+    for ms in 100..200u64 {
+        b.tick(ms * 1000);
+        b.flush(&mut motor, &mut cell);
+    }
+    assert_eq!(b.leds(200_000), leds(BoardState::Fault, 200_000));
 }
 
 fn wrist_board() -> Board<NodeOnly> {

@@ -2,11 +2,12 @@
 //! the 1 kHz tick, the logic's frames out through software queues, the status LEDs. The hardware comes
 //! in through [`CanPort`] (a bxCAN controller on the STM32 boards, SLCAN over a UART under QEMU).
 
+use cell_firmware::gripper::GripperBoard;
 use cell_firmware::io::{CanTx, FrameQueue, TxFull};
 use cell_firmware::node::{Event, NodeConfig, NodeCore};
 use cell_firmware::spirob::SpirobController;
 use cell_protocol::frame::CanFrame;
-use cell_protocol::msg::{BoardState, SpirobState};
+use cell_protocol::msg::{BoardState, GripperState, SpirobState};
 
 /// One CAN controller as the loop sees it.
 pub trait CanPort {
@@ -61,8 +62,30 @@ impl Logic for SpirobController {
     }
 }
 
+impl Logic for GripperBoard {
+    fn on_motor_frame(&mut self, frame: &CanFrame, now_us: u64) {
+        GripperBoard::on_motor_frame(self, frame, now_us);
+    }
+    fn on_cell_frame(&mut self, frame: &CanFrame, now_us: u64, cell: &mut impl CanTx) {
+        GripperBoard::on_cell_frame(self, frame, now_us, cell);
+    }
+    fn tick(&mut self, now_us: u64, motor: &mut impl CanTx, cell: &mut impl CanTx) {
+        GripperBoard::tick(self, now_us, motor, cell);
+    }
+    fn board_state(&self) -> BoardState {
+        match self.state() {
+            GripperState::Idle => BoardState::Idle,
+            GripperState::Fault => BoardState::Fault,
+            GripperState::EmergencyStop => BoardState::EmergencyStop,
+            // Moving, Closing, Holding (and any state a later protocol adds).
+            _ => BoardState::Active,
+        }
+    }
+}
+
 /// A board that only takes part in the cell bus: heartbeats, parameters, emergency stop, host
-/// liveness ([`NodeCore`]); for boards whose logic has not landed yet.
+/// liveness ([`NodeCore`]); for a board whose logic has no hardware to run on yet (the wrist F/T
+/// board's strain-gauge converter).
 pub struct NodeOnly {
     core: NodeCore,
 }

@@ -1,6 +1,7 @@
 //! The identities the images are built with. A board's node id is a build-time constant: change it
 //! here (and in the host's station configuration) before flashing a second board of the same kind.
 
+use cell_firmware::gripper::GripperConfig;
 use cell_firmware::spirob::SpirobConfig;
 use cell_protocol::gm6020::MotorId;
 use cell_protocol::id::NodeId;
@@ -28,5 +29,15 @@ pub const fn spirob() -> SpirobConfig {
         host: NodeId::HOST,
         left: MotorId::ONE,
         right: MotorId::TWO,
+    }
+}
+
+/// The gripper board: its jaw motor on GM6020 id 1 (the 0x1FE command frame), the same as the software
+/// board's.
+pub const fn gripper() -> GripperConfig {
+    GripperConfig {
+        node: node(GRIPPER_NODE),
+        host: NodeId::HOST,
+        motor: MotorId::ONE,
     }
 }

@@ -1,34 +1,25 @@
-//! The gripper board's image: the cell-bus node only (heartbeats at 10 Hz, the parameter service,
-//! emergency stop, host liveness: `cell-firmware`'s `NodeCore`), on CAN2 of a board with the RoboMaster
-//! Development Board Type A layout (`board-stm32f4`: 180 MHz from the 12 MHz HSE, IWDG, LEDs).
-//!
-//! Not yet the gripper logic: it comes from the wrist/gripper issue and is not in `cell-firmware`
-//! yet; commands for it get no acknowledgement. CAN1 is not started (no motor bus on this board).
+//! The gripper board's image: `cell-firmware`'s gripper logic (homing, width and force-limited
+//! closing, grasp detection, faults; its cell-bus node with heartbeats, parameters, emergency stop and
+//! host liveness) on a board with the RoboMaster Development Board Type A layout (`board-stm32f4`:
+//! 180 MHz from the 12 MHz HSE, IWDG, LEDs): CAN1 to the jaw's GM6020 (id 1), CAN2 to the cell bus.
 #![no_std]
 #![no_main]
 
 use board_stm32f4::pins::ROBOMASTER_A;
 use board_stm32f4::{run, BoardSetup, Buses};
-use board_support::board::NodeOnly;
 use board_support::config;
-use cell_firmware::node::NodeConfig;
-use cell_protocol::id::NodeId;
-use cell_protocol::msg::BoardKind;
+use cell_firmware::gripper::GripperBoard;
 use cortex_m_rt::entry;
 
 #[entry]
 fn main() -> ! {
-    let node = config::node(config::GRIPPER_NODE);
+    let gripper = config::gripper();
     run(
-        NodeOnly::new(NodeConfig {
-            node,
-            host: NodeId::HOST,
-            board: BoardKind::Gripper,
-        }),
+        GripperBoard::new(gripper),
         BoardSetup {
             pins: ROBOMASTER_A,
-            node,
-            buses: Buses::CellOnly,
+            node: gripper.node,
+            buses: Buses::MotorsAndCell,
         },
     )
 }

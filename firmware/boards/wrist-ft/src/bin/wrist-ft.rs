@@ -2,8 +2,10 @@
 //! emergency stop, host liveness: `cell-firmware`'s `NodeCore`), on CAN2 of a board with the RoboMaster
 //! Development Board Type A layout (`board-stm32f4`: 180 MHz from the 12 MHz HSE, IWDG, LEDs).
 //!
-//! Not yet the wrist F/T logic: it comes from the wrist/gripper issue and is not in `cell-firmware`
-//! yet; commands for it get no acknowledgement. CAN1 is not started (no motor bus on this board).
+//! Not yet the wrist F/T logic: `cell-firmware`'s `wrist::WristBoard` reads the six strain-gauge
+//! channels through its `GaugeAdc` trait, and no converter (part, bus, pins) is specified for this
+//! board, so there is nothing to drive it with; until there is, commands for it get no acknowledgement.
+//! CAN1 is not started (no motor bus on this board).
 #![no_std]
 #![no_main]
 
