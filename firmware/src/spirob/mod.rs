@@ -9,7 +9,7 @@
 //! | Packing | current `hold_current` (curls left) | current `pretension_current` | a command |
 //! | Calibrating | as Reaching | as Reaching; the largest filtered current is recorded | right travel = `reach_travel`: threshold set, then Releasing |
 //! | Reaching (stage 1) | current `hold_current` ("keeping the left unchanged") | speed `reach_speed` | contact -> Wrapping (or Retracting in feather mode); travel limit -> Releasing |
-//! | Wrapping (stage 2) | torque mode, ramped to zero at `wrap_ramp` | holds its length | left current reaches 0 -> Grasping |
+//! | Wrapping (stage 2) | torque mode, ramped to zero at `wrap_ramp` | torque mode, the filtered current at contact ("keeping the right unchanged", Fig. 4C-D) | left current reaches 0 -> Grasping |
 //! | Grasping (stage 3) | current 0 | speed `grasp_speed` | filtered right current > `grasp_current` (or travel limit) -> Holding |
 //! | Holding (stage 4) | holds its length | holds its length | Release |
 //! | Releasing, Retracting | speed `reach_speed` (winds the body back up) | current `pretension_current` (follows, taut) | left cable back at its length of the reach's start (or the time a reach takes, twice, plus 1 s) -> Packing |
@@ -161,6 +161,8 @@ pub struct SpirobController {
     pack_left_m: f32,
     /// Left current command while wrapping, A.
     wrap_current_a: f32,
+    /// The right motor's filtered current when contact was detected, A: its torque while wrapping.
+    contact_current_a: f32,
     grasp_filter: LowPass,
     over_current_ticks: [u32; 2],
     /// Ticks since the present state was entered.
@@ -194,6 +196,7 @@ impl SpirobController {
             reach_start_m: 0.0,
             pack_left_m: 0.0,
             wrap_current_a: 0.0,
+            contact_current_a: 0.0,
             grasp_filter: LowPass::new(settings.contact.cutoff_hz, DT_S),
             over_current_ticks: [0; 2],
             state_ticks: 0,
@@ -448,6 +451,7 @@ impl SpirobController {
                 self.reach_start_m = self.right.cable_m(r);
                 self.pack_left_m = self.left.cable_m(r);
                 self.contact = false;
+                self.contact_current_a = 0.0;
                 if to == S::Calibrating {
                     self.detector.start_calibration();
                 } else {
@@ -457,10 +461,15 @@ impl SpirobController {
                 self.right.set_mode(Mode::Speed(s.reach_speed_m_s), &g);
             }
             S::Wrapping => {
+                // The paper's Fig. 4C-D: "by slowly reducing the force of the left cable while keeping
+                // the right unchanged the robot uncurls across the surface of the object". The right
+                // keeps the force it pulled with at contact (torque mode at the filtered current), so
+                // the body curls on along the object as the left lets go, and the right current stays
+                // at its contact level through the wrap (the paper's Fig. 5B).
                 self.wrap_current_a = self.left.command_a().max(0.0);
                 self.left.set_mode(Mode::Current(self.wrap_current_a), &g);
-                let hold = self.right.cable_m(r);
-                self.right.set_mode(Mode::Hold(hold), &g);
+                self.right
+                    .set_mode(Mode::Current(self.contact_current_a.max(0.0)), &g);
             }
             S::Grasping => {
                 self.grasp_filter.reset();
@@ -568,7 +577,9 @@ impl SpirobController {
             }
             S::Reaching => {
                 let contact = if armed {
-                    self.detector.update(self.right.current_a()).contact
+                    let sample = self.detector.update(self.right.current_a());
+                    self.contact_current_a = sample.filtered_a;
+                    sample.contact
                 } else {
                     self.detector.track(self.right.current_a());
                     false

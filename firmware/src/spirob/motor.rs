@@ -136,8 +136,9 @@ impl Motor {
             self.speed_pi = Pi::new(gains.kp, gains.ki, gains.current_limit_a);
             self.speed_pi.reset_to(self.command_a);
         }
-        if matches!(mode, Mode::Speed(_)) && !matches!(self.mode, Mode::Speed(_)) {
-            // The set-point ramp starts from where the cable is going now.
+        if is_loop && !was_loop {
+            // The set-point ramp starts from where the cable is going now (from speed to hold and
+            // back it goes on from the ramped set point: no step).
             self.speed_ref_m_s = f32::from(self.speed_rpm) * RAD_S_PER_RPM * gains.spool_radius_m;
         }
         self.mode = mode;
@@ -149,19 +150,16 @@ impl Motor {
         self.speed_pi.kp = gains.kp;
         self.speed_pi.ki = gains.ki;
         self.speed_pi.limit = gains.current_limit_a;
-        let speed_rad_s = f32::from(self.speed_rpm) * RAD_S_PER_RPM;
         let cmd = match self.mode {
             Mode::Off => 0.0,
             Mode::Current(a) => a,
-            Mode::Speed(v) => {
-                let step = gains.accel_m_s2.max(0.0) * dt_s;
-                self.speed_ref_m_s += (v - self.speed_ref_m_s).clamp(-step, step);
-                self.speed_pi
-                    .update(self.speed_ref_m_s / r - speed_rad_s, dt_s)
-            }
+            Mode::Speed(v) => self.ramped_speed_loop(v, gains, dt_s),
             Mode::Hold(target_m) => {
+                // The position error asks for a speed, which ramps like a speed set point: a hold
+                // entered while the cable moves brakes at `accel_m_s2` (and overshoots by
+                // v^2 / (2 a), 0.4 mm from the 0.02 m/s grasp) instead of stepping the current.
                 let v = gains.position_gain * (target_m - self.cable_m(r));
-                self.speed_pi.update(v / r - speed_rad_s, dt_s)
+                self.ramped_speed_loop(v, gains, dt_s)
             }
         };
         let limit = gains.current_limit_a.max(0.0);
@@ -173,8 +171,74 @@ impl Motor {
         self.command_a
     }
 
+    /// The speed loop towards `v_m_s`, the set point ramped at the cable acceleration; returns the
+    /// current command, A.
+    fn ramped_speed_loop(&mut self, v_m_s: f32, gains: &LoopGains, dt_s: f32) -> f32 {
+        let r = gains.spool_radius_m.max(1e-4);
+        let step = gains.accel_m_s2.max(0.0) * dt_s;
+        self.speed_ref_m_s += (v_m_s - self.speed_ref_m_s).clamp(-step, step);
+        let speed_rad_s = f32::from(self.speed_rpm) * RAD_S_PER_RPM;
+        self.speed_pi
+            .update(self.speed_ref_m_s / r - speed_rad_s, dt_s)
+    }
+
     /// The last command, A.
     pub fn command_a(&self) -> f32 {
         self.command_a
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GAINS: LoopGains = LoopGains {
+        kp: 0.3,
+        ki: 6.0,
+        position_gain: 20.0,
+        current_limit_a: 2.6,
+        spool_radius_m: 0.012,
+        accel_m_s2: 0.5,
+    };
+
+    /// A motor winding its cable in at a steady `v_m_s` (the scripted rotor ignores the command);
+    /// returns the command of each of `ticks` ms in `mode`.
+    fn run(m: &mut Motor, mode: Mode, v_m_s: f32, angle: &mut f32, ticks: usize) -> Vec<f32> {
+        let rpm = v_m_s / GAINS.spool_radius_m / RAD_S_PER_RPM;
+        m.set_mode(mode, &GAINS);
+        (0..ticks)
+            .map(|_| {
+                *angle += rpm / 60.0 * COUNTS_PER_TURN as f32 / 1000.0;
+                let fb = Feedback {
+                    motor: MotorId::ONE,
+                    angle: angle.rem_euclid(COUNTS_PER_TURN as f32) as u16,
+                    speed_rpm: rpm.round() as i16,
+                    current_raw: 0,
+                    temperature_c: 30,
+                };
+                m.on_feedback(&fb, CurrentScale::default(), 0);
+                m.control(&GAINS, 1e-3)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_hold_entered_while_moving_brakes_on_the_ramp_without_a_current_step() {
+        let mut m = Motor::new(MotorId::ONE);
+        let mut angle = 0.0;
+        let v = 0.02;
+        let speed = run(&mut m, Mode::Speed(v), v, &mut angle, 200);
+        let before = *speed.last().unwrap();
+        let here = m.cable_m(GAINS.spool_radius_m);
+        let hold = run(&mut m, Mode::Hold(here), v, &mut angle, 5);
+        // The first tick of the hold asks for a set point one ramp step (0.5 mm/s) slower: 0.3 A s/rad
+        // x 0.0005 / 0.012 rad/s = 13 mA more braking, not the 0.5 A step of a set point of zero.
+        assert!(
+            (hold[0] - before).abs() < 0.03,
+            "current stepped from {before} A to {} A",
+            hold[0]
+        );
+        // And it does brake: the speed set point goes down at the ramp, so the command falls.
+        assert!(hold[4] < hold[0], "{hold:?}");
     }
 }

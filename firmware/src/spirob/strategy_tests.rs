@@ -202,9 +202,22 @@ fn reach_then_contact_then_wrap_grasp_hold_on_the_right_current() {
     r.current_a[1] = 0.25;
     r.run(200);
     assert_eq!(r.c.state(), SpirobState::Wrapping);
+    // The right keeps the force it pulled with at contact (Fig. 4C-D, "keeping the right
+    // unchanged"): torque mode at the filtered current that crossed the threshold, whatever it
+    // measures afterwards.
+    let right_a = |r: &Rig| r.c.settings.scale.to_amps(r.motor_currents_raw()[1]);
+    let threshold = r.c.contact_threshold_a().expect("calibrated");
+    let at_contact = right_a(&r);
+    assert!(
+        at_contact > threshold && at_contact < 0.25,
+        "right motor at {at_contact} A while wrapping (threshold {threshold} A)"
+    );
     // The left torque ramps to zero at wrap_ramp (0.05 A/s from the 0.0324 A hold current).
     r.current_a[1] = 0.05;
-    r.run(1000);
+    r.run(100);
+    assert_eq!(r.c.state(), SpirobState::Wrapping);
+    assert!((right_a(&r) - at_contact).abs() < 1e-3, "{}", right_a(&r));
+    r.run(900);
     assert_eq!(r.c.state(), SpirobState::Grasping);
     assert_eq!(
         r.motor_currents_raw()[0],

@@ -6,8 +6,8 @@ use approx::assert_relative_eq;
 use cell_physics::gm6020::Drive;
 use cell_physics::spirob_body::{BodyError, ObjectMount, ObjectSpec};
 use cell_physics::spirob_station::{
-    fixed_object, object_on_reach_m, record_free_reach, FreeReach, SpeedPi, SpirobStation,
-    StationError, StationParams,
+    fixed_object, object_on_reach_m, record_free_reach, SpeedPi, SpirobStation, StationError,
+    StationParams,
 };
 use common::*;
 use spirob_design::geometry::{self, Vec2};
@@ -214,44 +214,6 @@ fn free_reach_current_converges_with_the_sub_step() {
     // The default step's bias against the extrapolated limit: under 20 mA.
     let limit = c - (b - c);
     assert!(a - limit < 0.02, "1 ms bias {} A", a - limit);
-}
-
-/// The joint armature (`BodyParams::joint_armature_kg_m2`) is there for the tip's stiff contact
-/// modes, not to change the reach: packed, it is 3.5 times what the tip joint moves (2.9e-10 kg m^2),
-/// 58 % for the next and 17 % for the third, but under 1 % from the seventh joint to the root (under
-/// 0.01 % from the seventeenth), and the free reach's current and tip path are the same with and
-/// without it.
-#[test]
-fn joint_armature_is_small_against_the_chain() {
-    let params = StationParams::default();
-    let mut station = SpirobStation::new(params, Vec::new()).expect("station");
-    station.set_packed_left(HOLD_N, 0.5).expect("pack");
-    let inertia = station.body().joint_inertias_kg_m2();
-    let armature = params.body.joint_armature_kg_m2;
-    for (j, i) in inertia.iter().enumerate().skip(6) {
-        assert!(armature < 0.01 * i, "joint {j}: inertia {i:.3e} kg m^2");
-    }
-    let reach = |armature: f64| {
-        let mut p = params;
-        p.body.joint_armature_kg_m2 = armature;
-        record_free_reach(p, HOLD_N, SPEED_M_S, 1.5).expect("reach")
-    };
-    let (with, without) = (reach(armature), reach(0.0));
-    let mean = |r: &FreeReach| {
-        r.right_current_a[400..].iter().sum::<f64>() / (r.right_current_a.len() - 400) as f64
-    };
-    let (a, b) = (mean(&with), mean(&without));
-    assert!(
-        (a - b).abs() < 0.03 * b,
-        "mean reaching current {a:.4} A with, {b:.4} A without"
-    );
-    let gap = with
-        .tip_path_m
-        .iter()
-        .zip(&without.tip_path_m)
-        .map(|(p, q)| (p[0] - q[0]).hypot(p[1] - q[1]))
-        .fold(0.0, f64::max);
-    assert!(gap < 0.005, "tip paths {gap} m apart");
 }
 
 #[test]

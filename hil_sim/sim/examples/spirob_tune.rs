@@ -1,9 +1,10 @@
 //! Exploration with the firmware in the loop: parameters by name, calibrate, AutoGrasp per diameter.
 //! `cargo run --release -p cell-sim --example spirob_tune -- reach_speed=0.05 d=0.0056,0.03 [at=x,y]`
 //! Body and rig: `E=<scale of the elastic modulus>`, `hinge=<hinge length factor>`,
-//! `lambda=<Hunt-Crossley damping, s/m>`, `seed=<noise seed>`. Per diameter: first touch, first 1 N,
-//! detection (s after the command), the largest contact force before detection, the stages, the
-//! held state and a load test (`LOAD`, N; `RELEASE=<table friction>` lets go in Grasping).
+//! `lambda=<Hunt-Crossley damping, s/m>`, `seed=<noise seed>`.
+//! Per diameter: first touch, first 1 N, detection (s after the command), the largest contact force
+//! before detection, the stages, the held state and a load test (`LOAD`, N; `RELEASE=<table
+//! friction>` lets go in Grasping).
 use cell_physics::spirob_station::{fixed_object, StationParams};
 use cell_protocol::msg::{BoardKind, ParamValue, SpirobCommand, SpirobState};
 use cell_protocol::params::{self, ParamRange};

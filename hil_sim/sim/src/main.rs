@@ -302,8 +302,43 @@ fn main() -> std::process::ExitCode {
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_chain(&e));
             std::process::ExitCode::FAILURE
         }
+    }
+}
+
+/// The error and its causes, each once: a cause whose text its parent already shows (the physics'
+/// `#[error("body: {0}")]` wrappers) is not repeated, as `{:#}` would.
+fn error_chain(e: &anyhow::Error) -> String {
+    let mut out = e.to_string();
+    let mut parent = out.clone();
+    for cause in e.chain().skip(1) {
+        let text = cause.to_string();
+        if !parent.contains(&text) {
+            out.push_str(": ");
+            out.push_str(&text);
+        }
+        parent = text;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::error_chain;
+
+    #[derive(Debug, thiserror::Error)]
+    #[error("the step diverged")]
+    struct Inner;
+
+    #[derive(Debug, thiserror::Error)]
+    #[error("body: {0}")]
+    struct Wrapper(#[from] Inner);
+
+    #[test]
+    fn a_cause_shown_by_its_parent_is_not_repeated_and_a_context_is_kept() {
+        let e = anyhow::Error::from(Wrapper(Inner)).context("SpiRob board");
+        assert_eq!(error_chain(&e), "SpiRob board: body: the step diverged");
     }
 }

@@ -74,9 +74,46 @@ fn grasps_across_the_papers_diameter_range() {
     }
 }
 
-/// The 10 mm object wedges the tip units against itself during Wrapping; without the body's joint
-/// armature the step diverged there for two of four current-noise seeds (2 and 3). Every seed now
-/// grasps it.
+/// Holding a load. The paper's objects are "handed over by humans": the object is held in place
+/// until the wrap is done and let go (free on the table, friction 0.3) when Grasping starts, so that
+/// Grasping pulls it "to the root of the robot" (Fig. 5B, stage 3). Once Holding it is lifted off the
+/// table (only the wrap holds it) and pulled away from the base with 2 N for 1 s: it settles within
+/// 8 mm (measured: 0.1-6 mm) and is at rest, under 0.5 mm over the last 0.4 s. (Held in place until
+/// Holding instead, the wrap squeezes it out through the mouth of the spiral: 55-100 mm.) 50 mm and
+/// larger objects are pushed away while grasping (hil_sim/README.md).
+#[test]
+fn holds_a_load_after_the_hand_over() {
+    let mut c = calibrated();
+    for d_mm in [5.6, 10.0, 15.0, 30.0] {
+        c.place(d_mm * 1e-3, 0.1, true).expect("place");
+        c.release_when(Some(SpirobState::Grasping), 0.3);
+        let r = c
+            .run_command(
+                SpirobCommand::AutoGrasp,
+                SpirobState::Holding,
+                12_000,
+                300,
+                1.0,
+            )
+            .expect("grasp run");
+        assert_eq!(r.final_state, SpirobState::Holding, "{d_mm} mm: {r:?}");
+        let load = c.load_test(2.0, 200, 800).expect("load test");
+        assert!(
+            load.displacement_m < 8e-3 && load.drift_m < 0.5e-3 && load.touching_units >= 2,
+            "{d_mm} mm: {load:?}"
+        );
+        c.command(SpirobCommand::Release).expect("release");
+        assert!(c.run_until(SpirobState::Packing, 6_000).expect("run"));
+        c.send(cell_protocol::msg::Message::SimControl(
+            SimCommand::ClearObjects,
+        ))
+        .expect("clear");
+    }
+}
+
+/// The 10 mm object pinches the tip units against the body; with the Hunt-Crossley term unbounded
+/// in the approach speed (`BodyParams::contact_damping_max_speed_m_s` 1e9 instead of 1 m/s) the step
+/// diverged there for every one of six current-noise seeds. Every seed now grasps it.
 #[test]
 fn the_10_mm_grasp_is_stable_for_every_noise_seed() {
     for seed in 1..=4 {

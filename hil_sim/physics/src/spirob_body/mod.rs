@@ -25,7 +25,7 @@
 //! - Cables: path length through the body l(q) = runs inside the units + sum_j 2 d_j sin((limit_j -+ q_j)/2)
 //!   (the hole-to-hole chord across each gap); tension from [`CableDrive::tension`]; generalised force
 //!   -T dl/dq (the cable's moment arm at every joint).
-//! - Contacts: Hunt-Crossley normal force F = k d (1 + lambda d'), regularised Coulomb friction
+//! - Contacts: Hunt-Crossley normal force F = k d (1 + lambda min(d', v_max)), regularised Coulomb friction
 //!   mu F tanh(v_t / v_s).
 //! - Table: each unit's weight on the table gives friction mu_table m g tanh(|v| / v_s) at its centre of
 //!   mass (and on free objects, with a turning friction of 2/3 mu m g r).
@@ -61,6 +61,13 @@ pub struct BodyParams {
     pub contact_stiffness_n_per_m: f64,
     /// Hunt-Crossley damping lambda, s/m: F = k d (1 + lambda d').
     pub contact_damping_s_per_m: f64,
+    /// Approach speed above which the Hunt-Crossley term stops growing, m/s: F = k d (1 + lambda
+    /// min(d', this)). Hunt-Crossley models impacts at the body's speeds (its 1 + lambda d' is 1.05 at
+    /// 0.1 m/s); the tip units, pinched between a 10 mm object and the body under a 100+ N cable
+    /// tension, were driven into the object at 5-12 m/s within one step, and the unbounded term (up
+    /// to 7x the elastic force) fed that runaway until the step diverged even at 1/256 ms (10 mm
+    /// grasp, noise seed 1: `the_10_mm_grasp_is_stable_for_every_noise_seed`).
+    pub contact_damping_max_speed_m_s: f64,
     /// Normal stiffness between units (self-contact), N/m.
     pub self_contact_stiffness_n_per_m: f64,
     /// Friction coefficient between units (self-contact).
@@ -77,15 +84,6 @@ pub struct BodyParams {
     pub gravity_m_s2: Vec2,
     /// Longest internal time step, s.
     pub max_substep_s: f64,
-    /// Armature of every joint, kg m^2: an inertia added on the joint's own diagonal of the mass
-    /// matrix (MuJoCo's `armature`). The tip units weigh a fraction of a gram, so a contact or the
-    /// faces of a joint limit on them make modes of 10^4-10^5 rad/s that the linearised step cannot
-    /// follow when the contact geometry changes within a step (the 10 mm object's grasp diverged at
-    /// the tip even at 1/256 ms sub-steps, for two of four noise seeds). 1e-9 kg m^2 is 3.5 times what
-    /// the tip joint moves, 17 % at the third joint and under 1 % from the seventh to the root: it
-    /// slows the tip's fastest modes and leaves the reach as it was (same current and tip path:
-    /// `joint_armature_is_small_against_the_chain`).
-    pub joint_armature_kg_m2: f64,
 }
 
 impl Default for BodyParams {
@@ -100,6 +98,7 @@ impl Default for BodyParams {
             limit_damping_ratio: 1.0,
             contact_stiffness_n_per_m: 1e5,
             contact_damping_s_per_m: 0.5,
+            contact_damping_max_speed_m_s: 1.0,
             self_contact_stiffness_n_per_m: 2e4,
             self_friction: 0.5,
             self_contact: true,
@@ -108,7 +107,6 @@ impl Default for BodyParams {
             table_gravity_m_s2: 9.81,
             gravity_m_s2: [0.0, 0.0],
             max_substep_s: 1e-3,
-            joint_armature_kg_m2: 1e-9,
         }
     }
 }
@@ -350,10 +348,13 @@ impl SpirobBody {
             ("joint_damping_ratio", params.joint_damping_ratio),
             ("limit_damping_ratio", params.limit_damping_ratio),
             ("contact_damping_s_per_m", params.contact_damping_s_per_m),
+            (
+                "contact_damping_max_speed_m_s",
+                params.contact_damping_max_speed_m_s,
+            ),
             ("self_friction", params.self_friction),
             ("table_friction", params.table_friction),
             ("table_gravity_m_s2", params.table_gravity_m_s2),
-            ("joint_armature_kg_m2", params.joint_armature_kg_m2),
             ("gravity_m_s2[0]", params.gravity_m_s2[0].abs()),
             ("gravity_m_s2[1]", params.gravity_m_s2[1].abs()),
         ] {
@@ -552,7 +553,7 @@ impl SpirobBody {
 
     /// Lets go of a fixed object: from now on it is free on the table with `table_friction`, at rest
     /// where it was (someone who held it in place lets go, or lifts it so that it hangs in the wrap
-    /// with `table_friction` 0). A free object stays as it is.
+    /// with `table_friction` 0). A free object keeps its motion and takes the new table friction.
     pub fn release_object(&mut self, index: usize, table_friction: f64) -> Result<(), BodyError> {
         let bad = |what: &str| BodyError::BadObject {
             index,
@@ -566,10 +567,10 @@ impl SpirobBody {
             .get_mut(index)
             .ok_or_else(|| bad("no such object"))?;
         if let ObjectMount::Fixed = o.spec.mount {
-            o.spec.mount = ObjectMount::Free { table_friction };
             o.velocity_m_s = [0.0; 2];
             o.angular_velocity_rad_s = 0.0;
         }
+        o.spec.mount = ObjectMount::Free { table_friction };
         // Free objects' coordinates follow the joints in object order.
         let mut next = self.joints.len();
         for (o, dof) in self.objects.iter().zip(self.object_dof.iter_mut()) {
@@ -953,8 +954,14 @@ impl SpirobBody {
                 Party::Object(_) => p.contact_stiffness_n_per_m,
                 Party::Unit(_) => p.self_contact_stiffness_n_per_m,
             };
-            let normal =
-                (k * pen.depth_m * (1.0 + p.contact_damping_s_per_m * depth_rate)).max(0.0);
+            // Hunt-Crossley's damping grows with the approach speed only up to
+            // `contact_damping_max_speed_m_s` (beyond it dF/dd' = 0).
+            let damped = depth_rate < p.contact_damping_max_speed_m_s;
+            let lambda = p.contact_damping_s_per_m;
+            let normal = (k
+                * pen.depth_m
+                * (1.0 + lambda * depth_rate.min(p.contact_damping_max_speed_m_s)))
+            .max(0.0);
             if normal <= 0.0 {
                 continue;
             }
@@ -966,7 +973,12 @@ impl SpirobBody {
             row.iter_mut().for_each(|r| *r = 0.0);
             self.add_party_row(pusher, pen.point_m, n, 1.0, row);
             self.add_party_row(pushed, pen.point_m, n, -1.0, row);
-            sys.add_term(row, -normal, k, k * p.contact_damping_s_per_m * pen.depth_m);
+            let damping = if damped {
+                k * lambda * pen.depth_m
+            } else {
+                0.0
+            };
+            sys.add_term(row, -normal, k, damping);
             // Friction against the slip of the pusher relative to the pushed body.
             let slip = geometry::dot(t, rel);
             let x = slip / p.stiction_speed_m_s;
@@ -1070,8 +1082,7 @@ impl SpirobBody {
         }
     }
 
-    /// Joint-space mass matrix in the current state with the joint armature (row-major, joints x
-    /// joints), kg m^2.
+    /// Joint-space mass matrix in the current state (row-major, joints x joints), kg m^2.
     fn mass_matrix(&self) -> Vec<f64> {
         let nj = self.joints.len();
         let mut m = vec![0.0; nj * nj];
@@ -1081,20 +1092,15 @@ impl SpirobBody {
             .map(|l| (l.mass_kg, l.inertia_kg_m2))
             .collect();
         chain::weighted_composite(&masses, &self.kin, &mut m);
-        for i in 0..nj {
-            m[i * nj + i] += self.params.joint_armature_kg_m2;
-        }
         m
     }
 
-    /// Diagonal of the joint-space mass matrix in the current state without the armature, kg m^2,
-    /// tip first: the inertia each joint moves (everything beyond it about its hinge).
+    /// Diagonal of the joint-space mass matrix in the current state, kg m^2, tip first: the inertia
+    /// each joint moves (everything beyond it about its hinge).
     pub fn joint_inertias_kg_m2(&self) -> Vec<f64> {
         let nj = self.joints.len();
         let m = self.mass_matrix();
-        (0..nj)
-            .map(|i| m[i * nj + i] - self.params.joint_armature_kg_m2)
-            .collect()
+        (0..nj).map(|i| m[i * nj + i]).collect()
     }
 
     /// Mechanical energy of the body and objects, J: kinetic, elastic joints, joint-limit and contact

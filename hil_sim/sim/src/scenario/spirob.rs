@@ -65,6 +65,9 @@ pub struct LoadTest {
     pub load_n: f64,
     /// How far the object moved from where it was let go, m.
     pub displacement_m: f64,
+    /// How far it moved in the second half of the hold, m (a held object has come to rest; an
+    /// escaping one keeps going).
+    pub drift_m: f64,
     /// Units still touching at the end.
     pub touching_units: usize,
     /// Normal force at the end, N.
@@ -294,9 +297,9 @@ impl Lockstep {
         })
     }
 
-    /// The load test of a grasp: the (fixed) object is let go (free, no table friction: only the
-    /// wrap holds it), a load ramps up over `ramp_ms` to `load_n` pulling it away from the base, and
-    /// stays for `hold_ms`.
+    /// The load test of a grasp: the object is let go if it is still held, and lifted off the table
+    /// (free, no table friction: only the wrap holds it); a load ramps up over `ramp_ms` to `load_n`
+    /// pulling it away from the base, and stays for `hold_ms`.
     pub fn load_test(
         &mut self,
         load_n: f64,
@@ -313,7 +316,19 @@ impl Lockstep {
             .unwrap_or([0.0; 2]);
         let n = start[0].hypot(start[1]).max(1e-9);
         let dir = [start[0] / n, start[1] / n];
+        let centre = |c: &Self| {
+            c.board
+                .rig
+                .station()
+                .objects()
+                .first()
+                .map_or([f64::INFINITY; 2], |o| o.centre_m)
+        };
+        let mut half = centre(self);
         for k in 0..ramp_ms + hold_ms {
+            if k == ramp_ms + hold_ms / 2 {
+                half = centre(self);
+            }
             let f = load_n * ((k + 1) as f64 / ramp_ms.max(1) as f64).min(1.0);
             self.board
                 .rig
@@ -328,6 +343,9 @@ impl Lockstep {
             load_n,
             displacement_m: o.as_ref().map_or(f64::INFINITY, |o| {
                 (o.centre_m[0] - start[0]).hypot(o.centre_m[1] - start[1])
+            }),
+            drift_m: o.as_ref().map_or(f64::INFINITY, |o| {
+                (o.centre_m[0] - half[0]).hypot(o.centre_m[1] - half[1])
             }),
             touching_units: o.as_ref().map_or(0, |o| o.touching_units.len()),
             contact_normal_n: o.as_ref().map_or(0.0, |o| o.contact_normal_n),
