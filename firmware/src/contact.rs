@@ -129,6 +129,11 @@ impl ContactDetector {
         self.filter.update(libm::fabsf(current_a))
     }
 
+    /// The last filtered current magnitude, A (0 before the first sample).
+    pub fn filtered_a(&self) -> f32 {
+        self.filter.value()
+    }
+
     /// A detection sample. Without a threshold it never reports contact.
     pub fn update(&mut self, current_a: f32) -> ContactSample {
         let filtered_a = self.filter.update(libm::fabsf(current_a));

@@ -202,6 +202,7 @@ pub const VECTORS: &[Golden] = &[
         message: Message::SpirobTelemetry(SpirobTelemetry {
             state: SpirobState::Wrapping,
             contact: true,
+            detector_ma: Le16(156),
             motors: [MOTOR_L, MOTOR_R],
             third: None,
         }),

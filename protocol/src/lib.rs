@@ -31,4 +31,4 @@ pub mod transfer;
 
 /// The protocol version in every heartbeat. Bump it with any change to the message catalogue or to an
 /// existing message's encoding (the golden vectors fail until you do and re-bless them).
-pub const PROTOCOL_VERSION: u16 = 1;
+pub const PROTOCOL_VERSION: u16 = 2;

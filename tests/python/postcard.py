@@ -109,6 +109,7 @@ def decode_spirob_telemetry(payload: bytes) -> dict:
     out = {
         "state": r.enum(SPIROB_STATES),
         "contact": r.boolean(),
+        "detector_ma": r.le16(),
         "motors": [decode_motor(r), decode_motor(r)],
     }
     out["third"] = decode_motor(r) if r.boolean() else None

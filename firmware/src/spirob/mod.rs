@@ -31,6 +31,7 @@ use cell_protocol::gm6020::{
     Command, CommandMode, CurrentScale, Feedback, MotorId, TORQUE_CONSTANT_NM_PER_A,
 };
 use cell_protocol::id::NodeId;
+use cell_protocol::msg::fixed::Le16;
 use cell_protocol::msg::{
     BoardKind, BoardState, FaultCode, Message, MessageKind, MotorTelemetry, ParamValue, Rejection,
     SpirobCommand, SpirobState, SpirobTelemetry,
@@ -558,6 +559,11 @@ impl SpirobController {
         let travel = self.right.cable_m(r) - self.reach_start_m;
         let armed = self.state_ticks >= s.blanking_ticks;
         self.state_ticks = self.state_ticks.saturating_add(1);
+        if !matches!(self.state, S::Calibrating | S::Reaching) {
+            // The detector's filter runs in every state, so that the telemetry's detector current is
+            // the right current as the detector would see it (it decides only while reaching).
+            self.detector.track(self.right.current_a());
+        }
         match self.state {
             S::Calibrating => {
                 if armed {
@@ -662,6 +668,7 @@ impl SpirobController {
             let t = SpirobTelemetry {
                 state: self.state,
                 contact: self.contact,
+                detector_ma: Le16::from_scaled(self.detector.filtered_a(), 1e-3),
                 motors: [tm(&self.left), tm(&self.right)],
                 third: None,
             };

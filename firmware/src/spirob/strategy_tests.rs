@@ -32,6 +32,7 @@ struct Rig {
     feedback: bool,
     faults: Vec<FaultReport>,
     acks: Vec<CommandAck>,
+    telemetry: Vec<SpirobTelemetry>,
     last_command: Option<Command>,
 }
 
@@ -56,6 +57,7 @@ impl Rig {
             feedback: true,
             faults: Vec::new(),
             acks: Vec::new(),
+            telemetry: Vec::new(),
             last_command: None,
         }
     }
@@ -95,6 +97,7 @@ impl Rig {
                 match r.message {
                     Message::FaultReport(f) => self.faults.push(f),
                     Message::CommandAck(a) => self.acks.push(a),
+                    Message::SpirobTelemetry(t) => self.telemetry.push(t),
                     _ => {}
                 }
             }
@@ -198,15 +201,32 @@ fn reach_then_contact_then_wrap_grasp_hold_on_the_right_current() {
         SpirobState::Reaching,
         "no contact at the calibrated level"
     );
+    // The telemetry carries the detector's filtered current (here settled on the measured 0.12 A).
+    let detector_ma = |r: &Rig| r.telemetry.last().expect("telemetry").detector_ma.0;
+    assert!(
+        (118..=122).contains(&detector_ma(&r)),
+        "{}",
+        detector_ma(&r)
+    );
     // Contact: the right current rises above the threshold.
     r.current_a[1] = 0.25;
     r.run(200);
     assert_eq!(r.c.state(), SpirobState::Wrapping);
+    let flagged = r
+        .telemetry
+        .iter()
+        .find(|t| t.contact)
+        .expect("a telemetry frame with the contact flag");
+    let threshold = r.c.contact_threshold_a().expect("calibrated");
+    assert!(
+        f32::from(flagged.detector_ma.0) * 1e-3 > threshold,
+        "flagged at {} mA, threshold {threshold} A",
+        flagged.detector_ma.0
+    );
     // The right keeps the force it pulled with at contact (Fig. 4C-D, "keeping the right
     // unchanged"): torque mode at the filtered current that crossed the threshold, whatever it
     // measures afterwards.
     let right_a = |r: &Rig| r.c.settings.scale.to_amps(r.motor_currents_raw()[1]);
-    let threshold = r.c.contact_threshold_a().expect("calibrated");
     let at_contact = right_a(&r);
     assert!(
         at_contact > threshold && at_contact < 0.25,

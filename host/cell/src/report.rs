@@ -1,7 +1,7 @@
 //! Reports: the SpiRob grasp's currents over time with the thresholds and the stage bands (the
 //! SpiRobs paper's Fig. 5) as SVG, the outcome as JSON and the telemetry as CSV.
 
-use crate::station::spirob::GraspOutcome;
+use crate::station::spirob::{GraspOutcome, Point};
 use anyhow::Context;
 use cell_protocol::msg::SpirobState;
 use plotters::prelude::*;
@@ -99,18 +99,53 @@ pub fn plot_grasp(outcome: &GraspOutcome, path: &Path) -> anyhow::Result<()> {
             .label(format!("{label} ({v:.3} A)"))
             .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK));
     }
-    let series = [
-        ("left motor", 0usize, RGBColor(31, 119, 180)),
-        ("right motor", 1, RGBColor(214, 39, 40)),
+    // The measured currents (one sample per telemetry frame, with the sensor's noise), and the
+    // right current as the board's detector filters it: what crosses the contact threshold.
+    type Series = (&'static str, fn(&Point) -> f32, RGBColor, u32);
+    let series: [Series; 3] = [
+        ("left motor", |p| p.current_a[0], RGBColor(31, 119, 180), 2),
+        (
+            "right motor",
+            |p| p.current_a[1],
+            RGBColor(240, 150, 150),
+            1,
+        ),
+        (
+            "right, filtered (contact detector)",
+            |p| p.detector_a,
+            RGBColor(170, 20, 20),
+            3,
+        ),
     ];
-    for (name, k, colour) in series {
+    for (name, value, colour, width) in series {
         chart
             .draw_series(LineSeries::new(
-                pts.iter().map(|p| (p.t_s, f64::from(p.current_a[k]))),
-                colour.stroke_width(2),
+                pts.iter().map(|p| (p.t_s, f64::from(value(p)))),
+                colour.stroke_width(width),
             ))?
             .label(name)
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
+            .legend(move |(x, y)| {
+                PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(width))
+            });
+    }
+    // The detector ignores the start of the reach (the cable taking up speed).
+    if let Some(reach) = outcome
+        .stages
+        .iter()
+        .find(|s| s.state == SpirobState::Reaching)
+    {
+        let t = reach.start_s + f64::from(outcome.contact_blanking_s);
+        chart.draw_series(DashedLineSeries::new(
+            [(t, i_min.min(-0.05)), (t, i_max * 0.78)],
+            3,
+            3,
+            RGBColor(90, 90, 90).stroke_width(1),
+        ))?;
+        chart.draw_series(std::iter::once(Text::new(
+            "detector armed",
+            (t, i_max * 0.8),
+            ("sans-serif", 12),
+        )))?;
     }
     if let Some(t) = outcome.contact_s {
         chart.draw_series(std::iter::once(Text::new(
@@ -142,16 +177,17 @@ pub fn write_grasp_report(outcome: &GraspOutcome, dir: &Path) -> anyhow::Result<
         .with_context(|| format!("cannot write {}", json.display()))?;
     let csv = dir.join("telemetry.csv");
     let mut text = String::from(
-        "t_s,state,contact,left_current_a,right_current_a,left_cable_m,right_cable_m\n",
+        "t_s,state,contact,left_current_a,right_current_a,right_detector_a,left_cable_m,right_cable_m\n",
     );
     for p in &outcome.points {
         text.push_str(&format!(
-            "{:.4},{:?},{},{:.4},{:.4},{:.5},{:.5}\n",
+            "{:.4},{:?},{},{:.4},{:.4},{:.4},{:.5},{:.5}\n",
             p.t_s,
             p.state,
             p.contact as u8,
             p.current_a[0],
             p.current_a[1],
+            p.detector_a,
             p.cable_m[0],
             p.cable_m[1]
         ));

@@ -319,6 +319,7 @@ mod tests {
         let worst = SpirobTelemetry {
             state: SpirobState::EmergencyStop,
             contact: true,
+            detector_ma: fixed::Le16::from_scaled(99.0, 1e-3),
             motors: [MotorTelemetry::from_si(-9.0, -9e9, 99.0, 300.0); 2],
             third: Some(MotorTelemetry::from_si(-9.0, -9e9, 99.0, 300.0)),
         };

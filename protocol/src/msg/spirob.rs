@@ -131,6 +131,9 @@ pub struct SpirobTelemetry {
     pub state: SpirobState,
     /// Contact detected (filtered, debounced) on the right motor's current.
     pub contact: bool,
+    /// The right motor's current as the contact detector sees it (low-passed at
+    /// `current_filter_cutoff`): the value compared with the contact threshold, mA.
+    pub detector_ma: Le16,
     /// Left and right cable motors.
     pub motors: [MotorTelemetry; 2],
     /// The third cable's motor on a 3-cable robot.

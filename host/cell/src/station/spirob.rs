@@ -23,6 +23,9 @@ pub struct Point {
     pub contact: bool,
     /// Left and right motor current, A.
     pub current_a: [f32; 2],
+    /// The right current as the board's contact detector filters it (the value compared with the
+    /// contact threshold), A.
+    pub detector_a: f32,
     /// Left and right cable pulled in, m.
     pub cable_m: [f32; 2],
 }
@@ -53,6 +56,8 @@ pub struct GraspOutcome {
     pub contact_threshold_a: f32,
     /// Grasp threshold, A.
     pub grasp_current_a: f32,
+    /// How long after the reach starts the detector is armed (`contact_blanking`), s.
+    pub contact_blanking_s: f32,
     /// When contact was reported, s.
     pub contact_s: Option<f64>,
     /// When the board reached Holding (grasp) or Packing after contact (feather), s.
@@ -134,6 +139,7 @@ fn wait_state(
                         state: tm.state,
                         contact: tm.contact,
                         current_a: [tm.motors[0].current_a(), tm.motors[1].current_a()],
+                        detector_a: tm.detector_ma.scaled(1e-3),
                         cable_m: [tm.motors[0].cable_m(), tm.motors[1].cable_m()],
                     };
                     if p.t_s < 0.0 {
@@ -149,12 +155,10 @@ fn wait_state(
                     }
                     if tm.contact && out.contact_s.is_none() {
                         out.contact_s = Some(p.t_s);
-                        // The flag comes with the state that answers it (the right motor already
-                        // in its next mode): the current that tripped it is the telemetry before.
-                        let before = out.points.last().map_or(f32::NAN, |q| q.current_a[1]);
+                        // The detector's filtered current at the flag is what crossed the threshold.
                         progress(&format!(
-                            "[{:7.3} s] contact detected (right motor {:.3} A in the telemetry before, {:.3} A now)",
-                            p.t_s, before, p.current_a[1]
+                            "[{:7.3} s] contact detected (filtered right current {:.3} A, threshold {:.3} A)",
+                            p.t_s, p.detector_a, out.contact_threshold_a
                         ));
                     }
                     out.points.push(p);
@@ -239,6 +243,7 @@ impl GraspOutcome {
             final_state: SpirobState::Idle,
             contact_threshold_a: 0.0,
             grasp_current_a: 0.0,
+            contact_blanking_s: 0.0,
             contact_s: None,
             done_s: None,
             stages: Vec::new(),
@@ -281,6 +286,7 @@ pub fn grasp(
     out.feather = opts.feather;
     out.contact_threshold_a = threshold;
     out.grasp_current_a = param_f32(link, node, "grasp_current")?;
+    out.contact_blanking_s = param_f32(link, node, "contact_blanking")?;
     if let Some(d) = opts.object_diameter_m {
         progress(&format!("simulator: placing a {:.1} mm object", d * 1e3));
         link.send(
