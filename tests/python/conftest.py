@@ -1,5 +1,6 @@
 """Fixtures for the python-can host tests: the project's binaries and a virtual bus per test."""
 
+import json
 import os
 import pathlib
 import socket
@@ -11,6 +12,11 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 BIN_DIR = pathlib.Path(os.environ.get("CELL_BIN_DIR", ROOT / "target" / "debug"))
 GOLDEN = ROOT / "protocol" / "golden" / "vectors.json"
+
+
+def protocol_version() -> int:
+    """The protocol version the golden vectors were blessed with (the crate's PROTOCOL_VERSION)."""
+    return json.loads(GOLDEN.read_text())["protocol_version"]
 
 
 def binary(name: str) -> pathlib.Path:

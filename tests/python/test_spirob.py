@@ -4,6 +4,7 @@ state sequence in the telemetry — decoded here, independently of the Rust code
 import time
 
 from cellbus import BoardLink
+from conftest import protocol_version
 from postcard import SPIROB_COMMANDS, decode_command_ack, decode_heartbeat, decode_spirob_telemetry, varint
 
 BOARD = 10
@@ -44,7 +45,7 @@ def test_heartbeats_then_a_commanded_grasp(spirob_board):
         assert st.heartbeats, "no heartbeat from the SpiRob board"
         hb = st.heartbeats[-1]
         assert hb["board"] == "SpirobController" and hb["node"] == BOARD
-        assert hb["protocol_version"] == 1
+        assert hb["protocol_version"] == protocol_version()
         # Calibrate in an empty workspace (sim_control ClearObjects = variant 1).
         st.send(KIND_SIM, 7, varint(1))
         st.command("Pack")

@@ -7,7 +7,7 @@ import math
 import time
 
 from cellbus import BoardLink
-from conftest import GOLDEN
+from conftest import GOLDEN, protocol_version
 from postcard import WRIST_COMMANDS, decode_command_ack, decode_heartbeat, decode_wrist_wrench, varint
 
 BOARD = 20
@@ -52,7 +52,7 @@ def test_tare_takes_the_tool_weight_and_bias_out_of_the_wrench_telemetry(wrist_b
         assert w.heartbeats, "no heartbeat from the wrist board"
         hb = w.heartbeats[-1]
         assert hb["board"] == "WristFt" and hb["node"] == BOARD, hb
-        assert hb["protocol_version"] == 1
+        assert hb["protocol_version"] == protocol_version()
         # 100 Hz wrench telemetry.
         start = len(w.wrenches)
         t0 = time.time()

@@ -53,8 +53,10 @@ fn a_board_with_another_protocol_version_is_refused_by_name() {
         .wait_for_board(BoardKind::Gripper, None, Duration::from_secs(2))
         .unwrap_err()
         .to_string();
+    let other = cell_protocol::PROTOCOL_VERSION + 1;
     assert!(
-        err.contains("node 30 speaks protocol version 2") && err.contains("refused"),
+        err.contains(&format!("node 30 speaks protocol version {other}"))
+            && err.contains("refused"),
         "{err}"
     );
     assert!(link.registry().is_refused(NodeId::new(30).unwrap()));
