@@ -17,6 +17,28 @@ fn calibrated() -> Lockstep {
     c
 }
 
+/// AutoGrasp until Holding (12 s at most), then 300 ms more.
+fn auto_grasp(c: &mut Lockstep) -> Run {
+    c.run_command(
+        SpirobCommand::AutoGrasp,
+        SpirobState::Holding,
+        12_000,
+        300,
+        1.0,
+    )
+    .expect("grasp run")
+}
+
+/// Lets go, packs and clears the workspace for the next object.
+fn release_and_clear(c: &mut Lockstep) {
+    c.command(SpirobCommand::Release).expect("release");
+    assert!(c.run_until(SpirobState::Packing, 6_000).expect("run"));
+    c.send(cell_protocol::msg::Message::SimControl(
+        SimCommand::ClearObjects,
+    ))
+    .expect("clear");
+}
+
 fn stages(r: &Run) -> Vec<SpirobState> {
     r.stages.iter().map(|(s, _)| *s).collect()
 }
@@ -28,15 +50,7 @@ fn grasps_across_the_papers_diameter_range() {
     let mut c = calibrated();
     for d_mm in [5.6, 10.0, 15.0, 30.0, 60.0, 108.0] {
         c.place(d_mm * 1e-3, 0.1, true).expect("place");
-        let r = c
-            .run_command(
-                SpirobCommand::AutoGrasp,
-                SpirobState::Holding,
-                12_000,
-                300,
-                1.0,
-            )
-            .expect("grasp run");
+        let r = auto_grasp(&mut c);
         let touch = r
             .first_touch_s
             .unwrap_or_else(|| panic!("{d_mm} mm: never touched"));
@@ -64,13 +78,7 @@ fn grasps_across_the_papers_diameter_range() {
             r.end.touching_units,
             r.end.contact_normal_n
         );
-        // Let go and pack for the next object.
-        c.command(SpirobCommand::Release).expect("release");
-        assert!(c.run_until(SpirobState::Packing, 6_000).expect("run"));
-        c.send(cell_protocol::msg::Message::SimControl(
-            SimCommand::ClearObjects,
-        ))
-        .expect("clear");
+        release_and_clear(&mut c);
     }
 }
 
@@ -87,27 +95,14 @@ fn holds_a_load_after_the_hand_over() {
     for d_mm in [5.6, 10.0, 15.0, 30.0] {
         c.place(d_mm * 1e-3, 0.1, true).expect("place");
         c.release_when(Some(SpirobState::Grasping), 0.3);
-        let r = c
-            .run_command(
-                SpirobCommand::AutoGrasp,
-                SpirobState::Holding,
-                12_000,
-                300,
-                1.0,
-            )
-            .expect("grasp run");
+        let r = auto_grasp(&mut c);
         assert_eq!(r.final_state, SpirobState::Holding, "{d_mm} mm: {r:?}");
         let load = c.load_test(2.0, 200, 800).expect("load test");
         assert!(
             load.displacement_m < 8e-3 && load.drift_m < 0.5e-3 && load.touching_units >= 2,
             "{d_mm} mm: {load:?}"
         );
-        c.command(SpirobCommand::Release).expect("release");
-        assert!(c.run_until(SpirobState::Packing, 6_000).expect("run"));
-        c.send(cell_protocol::msg::Message::SimControl(
-            SimCommand::ClearObjects,
-        ))
-        .expect("clear");
+        release_and_clear(&mut c);
     }
 }
 
