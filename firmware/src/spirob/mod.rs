@@ -469,8 +469,12 @@ impl SpirobController {
                 // at its contact level through the wrap (the paper's Fig. 5B).
                 self.wrap_current_a = self.left.command_a().max(0.0);
                 self.left.set_mode(Mode::Current(self.wrap_current_a), &g);
-                self.right
-                    .set_mode(Mode::Current(self.contact_current_a.max(0.0)), &g);
+                // (Never more than the grasp threshold: a spike that tripped the detector does not
+                // become the wrapping torque.)
+                let right_a = self
+                    .contact_current_a
+                    .clamp(0.0, s.grasp_current_a.max(0.0));
+                self.right.set_mode(Mode::Current(right_a), &g);
             }
             S::Grasping => {
                 self.grasp_filter.reset();

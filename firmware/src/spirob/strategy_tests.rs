@@ -251,6 +251,27 @@ fn reach_then_contact_then_wrap_grasp_hold_on_the_right_current() {
     assert_eq!(r.c.state(), SpirobState::Releasing);
 }
 
+/// A current spike trips the detector with a filtered value far above the threshold (0.65 A four
+/// samples into a 2.5 A step); the right's torque while wrapping stays at the grasp threshold.
+#[test]
+fn a_spike_that_trips_the_detector_does_not_become_the_wrapping_torque() {
+    let mut r = Rig::new();
+    r.run(20);
+    r.calibrate(0.12);
+    assert_eq!(r.command(SpirobCommand::AutoGrasp), Ok(()));
+    r.counts_per_ms = [-counts_per_ms(0.05), counts_per_ms(0.05)];
+    r.current_a[1] = 0.12;
+    r.run(1000);
+    r.current_a[1] = 2.5;
+    r.run(10);
+    assert_eq!(r.c.state(), SpirobState::Wrapping);
+    let right_a = r.c.settings.scale.to_amps(r.motor_currents_raw()[1]);
+    assert!(
+        right_a <= r.c.settings.grasp_current_a + 1e-3,
+        "right motor at {right_a} A while wrapping"
+    );
+}
+
 #[test]
 fn feather_mode_retracts_on_contact() {
     let mut r = Rig::new();
