@@ -68,25 +68,21 @@ fn waiting_frames_leave_in_arbitration_order_paced_at_the_bit_rate() {
     let got = recv_n(&mut b, ids.len(), Duration::from_secs(5));
     let elapsed = t0.elapsed();
     let order: Vec<(u32, u8)> = got.iter().map(|f| (f.id().raw(), f.data()[0])).collect();
-    // Lowest id first, FIFO among equal ids; the first frame may have had the idle bus to itself before
-    // the others were queued.
-    let sorted = vec![
-        (0x100, 3),
-        (0x100, 5),
-        (0x300, 1),
-        (0x500, 0),
-        (0x700, 4),
-        (0x900, 2),
-    ];
-    let first_alone = vec![
-        (0x500, 0),
-        (0x100, 3),
-        (0x100, 5),
-        (0x300, 1),
-        (0x700, 4),
-        (0x900, 2),
-    ];
-    assert!(order == sorted || order == first_alone, "{order:x?}");
+    // Lowest id first, FIFO among equal ids. The first arbitration takes what has reached the idle bus
+    // by then, the first k frames sent for some k (the sends travel over TCP one by one); the 16 ms
+    // that frame takes on the wire let all the others queue, and they leave sorted.
+    let possible = |k: usize| {
+        let first = (0..k).min_by_key(|&i| (ids[i], i)).expect("k >= 1");
+        let mut rest: Vec<(u32, u8)> = (0..ids.len())
+            .filter(|&i| i != first)
+            .map(|i| (ids[i], i as u8))
+            .collect();
+        rest.sort();
+        std::iter::once((ids[first], first as u8))
+            .chain(rest)
+            .collect::<Vec<_>>()
+    };
+    assert!((1..=ids.len()).any(|k| order == possible(k)), "{order:x?}");
     // Six frames of 160 bits at 10 kbit/s take at least 96 ms (less 1 ms of look-ahead).
     assert!(elapsed >= Duration::from_millis(90), "{elapsed:?}");
     let stats = v.stats();
