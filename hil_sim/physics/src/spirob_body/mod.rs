@@ -65,8 +65,8 @@ pub struct BodyParams {
     /// min(d', this)). Hunt-Crossley models impacts at the body's speeds (its 1 + lambda d' is 1.05 at
     /// 0.1 m/s); the tip units, pinched between a 10 mm object and the body under a 100+ N cable
     /// tension, were driven into the object at 5-12 m/s within one step, and the unbounded term (up
-    /// to 7x the elastic force) fed that runaway until the step diverged even at 1/256 ms (10 mm
-    /// grasp, noise seed 1: `the_10_mm_grasp_is_stable_for_every_noise_seed`).
+    /// to 7x the elastic force) fed that runaway until the step diverged even at 1/256 ms (the 10 mm
+    /// grasp, for all of six noise seeds; `the_10_mm_grasp_is_stable_for_every_noise_seed`).
     pub contact_damping_max_speed_m_s: f64,
     /// Normal stiffness between units (self-contact), N/m.
     pub self_contact_stiffness_n_per_m: f64,
