@@ -138,6 +138,23 @@ impl Rig {
         }
     }
 
+    /// A rig calibrated at 0.12 A, one second into an AutoGrasp reach at that same current.
+    fn reaching() -> Rig {
+        let mut r = Rig::new();
+        r.run(20);
+        r.calibrate(0.12);
+        assert_eq!(r.command(SpirobCommand::AutoGrasp), Ok(()));
+        r.counts_per_ms = [-counts_per_ms(0.05), counts_per_ms(0.05)];
+        r.current_a[1] = 0.12;
+        r.run(1000);
+        r
+    }
+
+    /// The right motor's last current command, A.
+    fn right_command_a(&self) -> f32 {
+        self.c.settings.scale.to_amps(self.motor_currents_raw()[1])
+    }
+
     fn motor_currents_raw(&self) -> [i16; 2] {
         let c = self.last_command.expect("a motor command each tick");
         [
@@ -189,13 +206,7 @@ fn calibration_sets_the_threshold_from_the_largest_current_with_margins() {
 
 #[test]
 fn reach_then_contact_then_wrap_grasp_hold_on_the_right_current() {
-    let mut r = Rig::new();
-    r.run(20);
-    r.calibrate(0.12);
-    assert_eq!(r.command(SpirobCommand::AutoGrasp), Ok(()));
-    r.counts_per_ms = [-counts_per_ms(0.05), counts_per_ms(0.05)];
-    r.current_a[1] = 0.12;
-    r.run(1000);
+    let mut r = Rig::reaching();
     assert_eq!(
         r.c.state(),
         SpirobState::Reaching,
@@ -226,8 +237,7 @@ fn reach_then_contact_then_wrap_grasp_hold_on_the_right_current() {
     // The right keeps the force it pulled with at contact (Fig. 4C-D, "keeping the right
     // unchanged"): torque mode at the filtered current that crossed the threshold, whatever it
     // measures afterwards.
-    let right_a = |r: &Rig| r.c.settings.scale.to_amps(r.motor_currents_raw()[1]);
-    let at_contact = right_a(&r);
+    let at_contact = r.right_command_a();
     assert!(
         at_contact > threshold && at_contact < 0.25,
         "right motor at {at_contact} A while wrapping (threshold {threshold} A)"
@@ -236,7 +246,11 @@ fn reach_then_contact_then_wrap_grasp_hold_on_the_right_current() {
     r.current_a[1] = 0.05;
     r.run(100);
     assert_eq!(r.c.state(), SpirobState::Wrapping);
-    assert!((right_a(&r) - at_contact).abs() < 1e-3, "{}", right_a(&r));
+    assert!(
+        (r.right_command_a() - at_contact).abs() < 1e-3,
+        "{}",
+        r.right_command_a()
+    );
     r.run(900);
     assert_eq!(r.c.state(), SpirobState::Grasping);
     assert_eq!(
@@ -255,17 +269,11 @@ fn reach_then_contact_then_wrap_grasp_hold_on_the_right_current() {
 /// samples into a 2.5 A step); the right's torque while wrapping stays at the grasp threshold.
 #[test]
 fn a_spike_that_trips_the_detector_does_not_become_the_wrapping_torque() {
-    let mut r = Rig::new();
-    r.run(20);
-    r.calibrate(0.12);
-    assert_eq!(r.command(SpirobCommand::AutoGrasp), Ok(()));
-    r.counts_per_ms = [-counts_per_ms(0.05), counts_per_ms(0.05)];
-    r.current_a[1] = 0.12;
-    r.run(1000);
+    let mut r = Rig::reaching();
     r.current_a[1] = 2.5;
     r.run(10);
     assert_eq!(r.c.state(), SpirobState::Wrapping);
-    let right_a = r.c.settings.scale.to_amps(r.motor_currents_raw()[1]);
+    let right_a = r.right_command_a();
     assert!(
         right_a <= r.c.settings.grasp_current_a + 1e-3,
         "right motor at {right_a} A while wrapping"

@@ -1095,14 +1095,6 @@ impl SpirobBody {
         m
     }
 
-    /// Diagonal of the joint-space mass matrix in the current state, kg m^2, tip first: the inertia
-    /// each joint moves (everything beyond it about its hinge).
-    pub fn joint_inertias_kg_m2(&self) -> Vec<f64> {
-        let nj = self.joints.len();
-        let m = self.mass_matrix();
-        (0..nj).map(|i| m[i * nj + i]).collect()
-    }
-
     /// Mechanical energy of the body and objects, J: kinetic, elastic joints, joint-limit and contact
     /// penalties, in-plane gravity, and the cables' strain for the given free lengths.
     pub fn energy_j(&self, cables: &[CableInput; 2], drives: &[CableDrive; 2]) -> f64 {

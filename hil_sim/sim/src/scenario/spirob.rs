@@ -306,16 +306,13 @@ impl Lockstep {
         ramp_ms: u64,
         hold_ms: u64,
     ) -> Result<LoadTest, RigError> {
-        let body = self.board.rig.station_mut().body_mut();
-        body.release_object(0, 0.0)
+        self.board
+            .rig
+            .station_mut()
+            .body_mut()
+            .release_object(0, 0.0)
             .map_err(cell_physics::spirob_station::StationError::from)?;
-        let start = body
-            .objects()
-            .first()
-            .map(|o| o.centre_m)
-            .unwrap_or([0.0; 2]);
-        let n = start[0].hypot(start[1]).max(1e-9);
-        let dir = [start[0] / n, start[1] / n];
+        // (Object 0 exists: letting it go would have failed otherwise.)
         let centre = |c: &Self| {
             c.board
                 .rig
@@ -324,7 +321,10 @@ impl Lockstep {
                 .first()
                 .map_or([f64::INFINITY; 2], |o| o.centre_m)
         };
-        let mut half = centre(self);
+        let start = centre(self);
+        let n = start[0].hypot(start[1]).max(1e-9);
+        let dir = [start[0] / n, start[1] / n];
+        let mut half = start;
         for k in 0..ramp_ms + hold_ms {
             if k == ramp_ms + hold_ms / 2 {
                 half = centre(self);
